@@ -1,0 +1,1 @@
+"""RECNA Lab application layer: the CLI, episodes, experiments and the viser lab."""

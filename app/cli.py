@@ -1,0 +1,78 @@
+"""The ``recna`` command line: discovers subcommands in :mod:`app.commands`.
+
+Conventions every subcommand follows:
+
+* bad input (files, arguments) prints one line ``recna <command>: error: <what, where>`` on
+  stderr and exits with status 2, never a traceback;
+* ``--json`` prints one JSON object as the last line of stdout;
+* exit 0 on success.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+from types import ModuleType
+
+from app.errors import UsageError
+
+import app.commands as _commands_pkg
+
+
+def _command_modules() -> list[ModuleType]:
+    modules = []
+    for info in sorted(pkgutil.iter_modules(_commands_pkg.__path__), key=lambda i: i.name):
+        if info.name.startswith("_"):
+            continue
+        modules.append(importlib.import_module(f"{_commands_pkg.__name__}.{info.name}"))
+    return modules
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line and exit 2 (argparse's own code)."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> tuple[argparse.ArgumentParser, dict[str, ModuleType]]:
+    parser = _Parser(prog="recna", description="RECNA Lab: robot navigation by reservoir computing.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    by_name: dict[str, ModuleType] = {}
+    for module in _command_modules():
+        p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        by_name[module.NAME] = module
+    return parser, by_name
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser, by_name = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    module = by_name[args.command]
+    errors: tuple[type[BaseException], ...] = (UsageError, OSError) + tuple(getattr(module, "ERRORS", ()))
+    try:
+        return int(module.run(args) or 0)
+    except errors as exc:
+        print(f"recna {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"recna {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.filename is not None:
+        text = f"{exc.filename}: {exc.strerror or exc}"
+    else:
+        text = str(exc)
+    return " ".join(text.split())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

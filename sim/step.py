@@ -1,0 +1,222 @@
+"""The simulation step: a pure function of (state, turn, rng), no I/O.
+
+Conventions: positions in d.u.; headings and bearings in degrees, counter-clockwise from +x;
+a positive turn is to the left. Sensor ``k`` looks at bearing ``sensor_angles_deg()[k]``
+relative to the heading, from -90 (right) to +90 (left).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from sim.arena import Arena
+from sim.kernels import KIND_NONE, KIND_SOLID, KIND_TARGET, cast_rays, nearest_segment_point
+from sim.params import COLOUR_BLUE, COLOUR_NONE, COLOUR_YELLOW, RobotParams
+from worlds import World
+
+_COLOUR_OF_KIND = np.array([COLOUR_NONE, COLOUR_BLUE, COLOUR_YELLOW])
+
+
+@dataclass(frozen=True, slots=True)
+class SimState:
+    """Everything that changes during a run.
+
+    Attributes:
+        x, y: robot centre. heading: degrees in (-180, 180].
+        t: steps taken.
+        present: per target (world order), whether it is in the world now.
+        respawn_at: per target, the step at which an absent target returns (-1: not scheduled).
+        in_contact: inside a contact episode (a collision counts once per episode).
+    """
+
+    x: float
+    y: float
+    heading: float
+    t: int
+    present: tuple[bool, ...]
+    respawn_at: tuple[int, ...]
+    in_contact: bool = False
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return (self.x, self.y, self.heading)
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """What the robot senses.
+
+    Attributes:
+        distance: (n,) readings in [0, 1]: the distance from the body's surface to the nearest
+            thing along the ray, plus noise, over the range, clipped; 0 touching, 1 nothing.
+        colour: (n,) colour codes of the nearest thing within range along each ray:
+            0 nothing, -1 blue (wall or obstacle), +1 yellow (target).
+    """
+
+    distance: np.ndarray
+    colour: np.ndarray
+
+    def as_input(self) -> np.ndarray:
+        """The 2n-vector the learners see: the n distances, then the n colours (float32)."""
+        return np.concatenate((self.distance, self.colour)).astype(np.float32)
+
+
+@dataclass(frozen=True, slots=True)
+class Capture:
+    index: int          # the target's index among the world's targets
+    bearing: float      # degrees relative to the heading
+
+
+@dataclass(frozen=True, slots=True)
+class Events:
+    """What happened in one step (what a learner needs besides the observation).
+
+    Attributes:
+        collision: a new contact episode began (the move was not made).
+        collision_bearing: bearing (degrees, relative to the new heading) of the contact point.
+        blocked: the move was not made this step (also inside an ongoing contact episode).
+        captures: targets captured this step.
+        respawned: indices of targets that returned this step.
+    """
+
+    collision: bool = False
+    collision_bearing: float | None = None
+    blocked: bool = False
+    captures: tuple[Capture, ...] = ()
+    respawned: tuple[int, ...] = ()
+
+
+NO_EVENTS = Events()
+
+
+def _wrap_deg(angle: float) -> float:
+    a = math.fmod(angle + 180.0, 360.0)
+    if a <= 0.0:
+        a += 360.0
+    return a - 180.0
+
+
+class Simulator:
+    """The robot in one world. It holds only immutable data; all change lives in :class:`SimState`.
+
+    ``step`` and ``sense`` are pure: the same state, turn and generator state give the same result.
+    """
+
+    def __init__(self, world: World, params: RobotParams | None = None):
+        self.params = params or RobotParams()
+        self.world = world
+        self.arena = Arena.build(world, self.params)
+        self._angles_rad = np.deg2rad(self.params.sensor_angles_deg())
+        self._max_t = self.params.radius + self.params.sensor_range
+        self._respawn = world.respawn
+
+    def initial_state(self) -> SimState:
+        x, y, heading = self.arena.world.start_pose
+        n = self.arena.n_targets
+        return SimState(x=float(x), y=float(y), heading=_wrap_deg(float(heading)), t=0,
+                        present=(True,) * n, respawn_at=(-1,) * n)
+
+    def reset(self, rng: np.random.Generator) -> tuple[SimState, Observation]:
+        state = self.initial_state()
+        return state, self.sense(state, rng)
+
+    def cast(self, state: SimState) -> tuple[np.ndarray, np.ndarray]:
+        """Noise-free ray cast: (distance from the body's surface in d.u., kind code) per sensor."""
+        p = self.params
+        n = p.n_sensors
+        t = np.empty(n)
+        kind = np.empty(n, dtype=np.int64)
+        present = np.array(state.present, dtype=np.bool_)
+        cast_rays(state.x, state.y, self._angles_rad + math.radians(state.heading), self._max_t,
+                  self.arena.segments, self.arena.discs, present, t, kind)
+        return np.maximum(t - p.radius, 0.0), kind
+
+    def sense(self, state: SimState, rng: np.random.Generator) -> Observation:
+        """Read the 17 distance and 17 colour sensors (noise drawn from ``rng``)."""
+        p = self.params
+        surface, kind = self.cast(state)
+        noise = rng.normal(0.0, p.noise_std, p.n_sensors) if p.noise_std > 0 else 0.0
+        hit = kind != KIND_NONE
+        noisy = surface + (noise if p.noise_on_miss else np.where(hit, noise, 0.0))
+        distance = np.clip(noisy / p.sensor_range, 0.0, 1.0)
+        if not p.noise_on_miss:
+            distance[~hit] = 1.0
+        colour = _COLOUR_OF_KIND[kind]
+        if p.colour_noise > 0:
+            flip = rng.random(p.n_sensors) < p.colour_noise
+            colour = np.where(flip, rng.choice(_COLOUR_OF_KIND, p.n_sensors), colour)
+        return Observation(distance=distance, colour=colour)
+
+    def step(self, state: SimState, turn: float, rng: np.random.Generator
+             ) -> tuple[SimState, Observation, Events]:
+        """Turn by ``turn`` degrees (clipped to the actuator's range), move, collide, capture, sense.
+
+        A move that would bring the body closer than ``radius`` to a solid is not made (the
+        turn still is); the first such step of a contact episode is a collision.
+        """
+        p = self.params
+        turn = min(max(float(turn), -p.max_turn_deg), p.max_turn_deg)
+        heading = _wrap_deg(state.heading + turn)
+        h = math.radians(heading)
+        nx = state.x + p.speed * math.cos(h)
+        ny = state.y + p.speed * math.sin(h)
+        clearance, qx, qy = nearest_segment_point(nx, ny, self.arena.segments)
+        x, y = state.x, state.y
+        collision = False
+        bearing = None
+        in_contact = state.in_contact
+        blocked = clearance < p.radius
+        if blocked:
+            if not in_contact:
+                collision = True
+                bearing = _wrap_deg(math.degrees(math.atan2(qy - y, qx - x)) - heading)
+            in_contact = True
+        else:
+            x, y = nx, ny
+            if in_contact and clearance >= p.radius + p.contact_release:
+                in_contact = False
+
+        t = state.t + 1
+        present = list(state.present)
+        respawn_at = list(state.respawn_at)
+        respawned = []
+        for i, due in enumerate(respawn_at):
+            if not present[i] and 0 <= due <= t:
+                present[i] = True
+                respawn_at[i] = -1
+                respawned.append(i)
+        captures = []
+        discs = self.arena.discs
+        for i in range(len(present)):
+            if present[i]:
+                dx = discs[i, 0] - x
+                dy = discs[i, 1] - y
+                if math.hypot(dx, dy) <= p.radius + discs[i, 2] + p.capture_margin:
+                    present[i] = False
+                    captures.append(Capture(i, _wrap_deg(math.degrees(math.atan2(dy, dx)) - heading)))
+                    if isinstance(self._respawn, tuple):
+                        low, high = self._respawn
+                        respawn_at[i] = t + int(rng.integers(low, high + 1))
+        if captures and self._respawn == "all-captured" and not any(present):
+            respawned.extend(range(len(present)))
+            present = [True] * len(present)
+            respawn_at = [-1] * len(present)
+
+        new_state = SimState(x=x, y=y, heading=heading, t=t, present=tuple(present),
+                             respawn_at=tuple(respawn_at), in_contact=in_contact)
+        if collision or blocked or captures or respawned:
+            events = Events(collision=collision, collision_bearing=bearing, blocked=blocked,
+                            captures=tuple(captures), respawned=tuple(respawned))
+        else:
+            events = NO_EVENTS
+        return new_state, self.sense(new_state, rng), events
+
+    def with_params(self, **changes) -> "Simulator":
+        return Simulator(self.world, replace(self.params, **changes))
+
+
+__all__ = ["Capture", "Events", "NO_EVENTS", "Observation", "SimState", "Simulator",
+           "KIND_NONE", "KIND_SOLID", "KIND_TARGET"]

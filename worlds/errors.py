@@ -1,0 +1,13 @@
+"""The one error type for a bad world."""
+
+
+class WorldError(ValueError):
+    """A world file or world data is invalid.
+
+    The message always reads ``<source>: <place>: <problem>``, e.g.
+    ``my.json: entities[3].geometry: polygon is self-intersecting at (10, 20)``.
+    """
+
+    def __init__(self, source: str, place: str, problem: str):
+        self.source, self.place, self.problem = source, place, problem
+        super().__init__(f"{source}: {place}: {problem}" if place else f"{source}: {problem}")

@@ -1,0 +1,139 @@
+"""The world as plain, immutable data.
+
+A :class:`World` holds exactly what a world file says (see ``worlds/SCHEMA.md``); it knows
+nothing of robots. Geometry is kept in GeoJSON structure (tuples of floats) so that
+``shapely.geometry.shape`` reads it and a save/load round trip is lossless.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Union
+
+import shapely
+from shapely.geometry import Point, Polygon, box, shape
+
+SCHEMA = "recna-world"
+VERSION = 1
+SOLID_KINDS = ("wall", "obstacle")
+TARGET_KIND = "target"
+KINDS = SOLID_KINDS + (TARGET_KIND,)
+
+#: ``"all-captured"``, ``"never"``, or an inclusive ``(low, high)`` delay in steps.
+Respawn = Union[str, tuple[int, int]]
+
+
+@dataclass(frozen=True, eq=True)
+class Entity:
+    """One thing in the world: a solid ``wall``/``obstacle`` polygon or a ``target`` disc."""
+
+    kind: str
+    geometry: dict[str, Any]
+    radius: float | None = None
+    name: str | None = None
+
+    __hash__ = None  # type: ignore[assignment]  # geometry is a dict
+
+    @property
+    def is_solid(self) -> bool:
+        return self.kind in SOLID_KINDS
+
+    def shape(self):
+        """The shapely geometry: the polygon, or for a target its centre point."""
+        return shape(self.geometry)
+
+    def footprint(self):
+        """The area the entity covers: the polygon, or the target's disc."""
+        if self.kind == TARGET_KIND:
+            x, y = self.geometry["coordinates"]
+            return Point(x, y).buffer(self.radius, quad_segs=32)
+        return self.shape()
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"kind": self.kind, "geometry": _listify(self.geometry)}
+        if self.radius is not None:
+            out["radius"] = self.radius
+        if self.name is not None:
+            out["name"] = self.name
+        return out
+
+
+@dataclass(frozen=True, eq=True)
+class World:
+    """A validated world. Build one with :func:`worlds.load_world` or :func:`worlds.parse_world`."""
+
+    name: str
+    bounds: tuple[float, float, float, float]
+    start_pose: tuple[float, float, float]
+    respawn: Respawn = "all-captured"
+    entities: tuple[Entity, ...] = ()
+    description: str = ""
+    source: str = field(default="<memory>", compare=False)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    @property
+    def solids(self) -> tuple[Entity, ...]:
+        return tuple(e for e in self.entities if e.is_solid)
+
+    @property
+    def targets(self) -> tuple[Entity, ...]:
+        return tuple(e for e in self.entities if e.kind == TARGET_KIND)
+
+    def bounds_box(self) -> Polygon:
+        return box(*self.bounds)
+
+    def solid_union(self):
+        """All solid entities as one shapely geometry (possibly empty)."""
+        return shapely.union_all([e.shape() for e in self.solids])
+
+    def free_space(self):
+        """The bounds minus every solid: where the robot's centre may in principle be."""
+        return self.bounds_box().difference(self.solid_union())
+
+    def counts(self) -> dict[str, int]:
+        return {kind: sum(e.kind == kind for e in self.entities) for kind in KINDS}
+
+    def to_dict(self) -> dict[str, Any]:
+        respawn: Any = self.respawn if isinstance(self.respawn, str) else {"after": list(self.respawn)}
+        return {
+            "schema": SCHEMA,
+            "version": VERSION,
+            "name": self.name,
+            "description": self.description,
+            "bounds": list(self.bounds),
+            "start": {"pose": list(self.start_pose)},
+            "targets": {"respawn": respawn},
+            "entities": [e.to_dict() for e in self.entities],
+        }
+
+
+def _listify(obj: Any) -> Any:
+    if isinstance(obj, (tuple, list)):
+        return [_listify(o) for o in obj]
+    if isinstance(obj, dict):
+        return {k: _listify(v) for k, v in obj.items()}
+    return obj
+
+
+def tupleify(obj: Any) -> Any:
+    """Nested lists to nested tuples, numbers to float (the canonical in-memory form)."""
+    if isinstance(obj, (tuple, list)):
+        return tuple(tupleify(o) for o in obj)
+    if isinstance(obj, dict):
+        return {k: tupleify(v) for k, v in obj.items()}
+    if isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        return float(obj)
+    return obj
+
+
+def polygon_geometry(coords) -> dict[str, Any]:
+    """A GeoJSON Polygon dict from an exterior ring given as (x, y) pairs (closed if needed)."""
+    ring = [tuple(map(float, p)) for p in coords]
+    if ring[0] != ring[-1]:
+        ring.append(ring[0])
+    return {"type": "Polygon", "coordinates": (tuple(ring),)}
+
+
+def point_geometry(x: float, y: float) -> dict[str, Any]:
+    return {"type": "Point", "coordinates": (float(x), float(y))}

@@ -1,0 +1,139 @@
+"""Reading and writing trained reservoirs as plain ``.npz`` files (never pickle).
+
+A file holds float64 arrays ``W`` (N, N), ``W_in`` (N, D), ``b`` (N,), ``leak`` (N,),
+``W_out`` (O, N), ``b_out`` (O,) and ``meta``: a JSON string (0-d unicode array) with
+``format`` = "recna-esn", ``version`` = 1, the configuration, the seed and the training record.
+The arrays alone determine every state and output; the seed is kept for the state noise of a
+later refit and for provenance.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+FORMAT_TAG = "recna-esn"
+FORMAT_VERSION = 1
+ARRAY_KEYS = ("W", "W_in", "b", "leak", "W_out", "b_out")
+REQUIRED_META = ("format", "version", "input_dim", "size", "pools", "spectral_radius", "form", "dtype",
+                 "seed", "index", "scalar_output")
+
+
+class ReservoirFileError(ValueError):
+    """A file that is not a valid reservoir model; the message names the file and the problem."""
+
+    def __init__(self, path: str | os.PathLike, problem: str) -> None:
+        self.path = os.fspath(path)
+        self.problem = " ".join(str(problem).split())
+        super().__init__(f"{self.path}: {self.problem}")
+
+
+def write_model(path: str | os.PathLike, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> Path:
+    """Write ``arrays`` and ``meta`` to ``path`` atomically (temporary file, then os.replace).
+
+    The file is written exactly at ``path`` (no ``.npz`` suffix is added).
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    payload = {key: np.ascontiguousarray(arrays[key], dtype=np.float64) for key in ARRAY_KEYS}
+    payload["meta"] = np.array(json.dumps(meta, sort_keys=True))
+    handle = tempfile.NamedTemporaryFile(dir=folder, prefix=f".{path.name}.", suffix=".tmp", delete=False)
+    try:
+        with handle:
+            np.savez(handle, **payload)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(handle.name, path)
+    except BaseException:
+        try:
+            os.unlink(handle.name)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def read_model(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Read and validate a model file; return (arrays as float64, meta dict).
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    ReservoirFileError
+        If the file is not a readable npz, lacks keys, has bad JSON meta, a foreign format tag,
+        an unsupported version, or arrays whose shapes or values do not fit together.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise FileNotFoundError(2, "No such file or directory", path)
+    try:
+        loaded = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise ReservoirFileError(path, f"not a readable .npz file ({exc})") from None
+    if not isinstance(loaded, np.lib.npyio.NpzFile):
+        raise ReservoirFileError(path, "not an .npz archive (a single .npy array)")
+    with loaded:
+        missing = [key for key in (*ARRAY_KEYS, "meta") if key not in loaded.files]
+        if missing:
+            raise ReservoirFileError(path, f"not a reservoir model: missing {', '.join(missing)}")
+        try:
+            raw = {key: loaded[key] for key in (*ARRAY_KEYS, "meta")}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+            raise ReservoirFileError(path, f"damaged archive ({exc})") from None
+    meta = _parse_meta(path, raw.pop("meta"))
+    arrays = _check_arrays(path, raw, meta)
+    return arrays, meta
+
+
+def _parse_meta(path: str, value: np.ndarray) -> dict[str, Any]:
+    if value.shape != () or value.dtype.kind != "U":
+        raise ReservoirFileError(path, "meta must be a JSON string")
+    try:
+        meta = json.loads(str(value))
+    except json.JSONDecodeError as exc:
+        raise ReservoirFileError(path, f"meta is not valid JSON ({exc.msg} at position {exc.pos})") from None
+    if not isinstance(meta, dict):
+        raise ReservoirFileError(path, "meta must be a JSON object")
+    if meta.get("format") != FORMAT_TAG:
+        raise ReservoirFileError(path, f"not a reservoir model: format tag is {meta.get('format')!r}, "
+                                       f"expected {FORMAT_TAG!r}")
+    if meta.get("version") != FORMAT_VERSION:
+        raise ReservoirFileError(path, f"unsupported format version {meta.get('version')!r} "
+                                       f"(this library reads version {FORMAT_VERSION})")
+    missing = [key for key in REQUIRED_META if key not in meta]
+    if missing:
+        raise ReservoirFileError(path, f"meta lacks {', '.join(missing)}")
+    return meta
+
+
+def _check_arrays(path: str, raw: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, np.ndarray]:
+    for key, value in raw.items():
+        if value.dtype.kind not in "fi":
+            raise ReservoirFileError(path, f"{key} has dtype {value.dtype}, expected floating point")
+    arrays = {key: value.astype(np.float64) for key, value in raw.items()}
+    W, W_in, b, leak, W_out, b_out = (arrays[key] for key in ARRAY_KEYS)
+    if W.ndim != 2 or W.shape[0] != W.shape[1] or W.shape[0] < 1:
+        raise ReservoirFileError(path, f"W has shape {W.shape}, expected (N, N)")
+    n = W.shape[0]
+    expected = {"W_in": (n, meta.get("input_dim")), "b": (n,), "leak": (n,),
+                "W_out": (b_out.shape[0] if b_out.ndim == 1 else None, n)}
+    if meta.get("size") != n:
+        raise ReservoirFileError(path, f"meta size {meta.get('size')!r} does not match W of shape {W.shape}")
+    for key, shape in expected.items():
+        if arrays[key].shape != shape:
+            raise ReservoirFileError(path, f"{key} has shape {arrays[key].shape}, expected {shape}")
+    if b_out.ndim != 1 or b_out.shape[0] < 1:
+        raise ReservoirFileError(path, f"b_out has shape {b_out.shape}, expected (O,) with O >= 1")
+    for key, value in arrays.items():
+        if not np.all(np.isfinite(value)):
+            raise ReservoirFileError(path, f"{key} contains NaN or infinite values")
+    if not np.all((leak > 0) & (leak <= 1)):
+        raise ReservoirFileError(path, "leak rates must lie in (0, 1]")
+    return arrays

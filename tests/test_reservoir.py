@@ -1,0 +1,336 @@
+"""The reservoir library: equations, weights, training, determinism, step/predict agreement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from reservoir import ESN, ESNConfig, RidgeAccumulator, ensemble, nmse, parse_pools
+from reservoir.init import leak_rates, pool_sizes
+
+
+def reference_states(esn: ESN, U: np.ndarray, noise: np.ndarray | None = None) -> np.ndarray:
+    """A plain loop over eq. (3) (or the "common" form) in float64, from x(0) = 0."""
+    W, W_in, b, a = esn.W, esn.W_in, esn.b, esn.leak
+    x = np.zeros(esn.size)
+    states = []
+    for t, u in enumerate(U.astype(np.float64)):
+        nu = 0.0 if noise is None else noise[t]
+        if esn.config.form == "paper":
+            x = np.tanh((1 - a) * x + a * (W @ x + W_in @ u + b) + nu)
+        else:
+            x = (1 - a) * x + a * np.tanh(W @ x + W_in @ u + b + nu)
+        states.append(x)
+    return np.array(states)
+
+
+def toy_task(steps: int, *, input_dim: int = 5, seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    U = rng.random((steps, input_dim)).astype(np.float32)
+    Y = 10 * np.tanh(2 * (U[:, 0] - U[:, 1])) + np.concatenate([[0.0], U[:-1, 2]])
+    return U, Y
+
+
+# --------------------------------------------------------------------------- the update equations
+@pytest.mark.parametrize("form", ["paper", "common"])
+@pytest.mark.parametrize("pools", [((1.0, 1.0),), ((0.5, 0.1), (0.5, 1.0))])
+def test_run_equals_reference_loop_float64(form, pools):
+    esn = ESN(input_dim=4, size=40, pools=pools, form=form, dtype="float64", bias_scaling=0.3, seed=3)
+    U = np.random.default_rng(0).random((300, 4))
+    states = esn.run(U, chunk_steps=64)  # several chunks: the state carries across them
+    np.testing.assert_allclose(states, reference_states(esn, U), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("form", ["paper", "common"])
+def test_run_float32_matches_reference_to_float_tolerance(form):
+    esn = ESN(input_dim=4, size=50, pools=((0.5, 0.1), (0.5, 1.0)), form=form, seed=4)
+    U = np.random.default_rng(0).random((200, 4)).astype(np.float32)
+    states = esn.run(U)
+    assert states.dtype == np.float32
+    np.testing.assert_allclose(states, reference_states(esn, U), atol=2e-5)
+
+
+def test_run_selects_units():
+    esn = ESN(input_dim=3, size=30, seed=0)
+    U = np.random.default_rng(0).random((50, 3))
+    np.testing.assert_array_equal(esn.run(U, units=[0, 5, 7]), esn.run(U)[:, [0, 5, 7]])
+
+
+# --------------------------------------------------------------------------- the weights
+def test_spectral_radius_is_exact():
+    for radius in (0.9, 0.5, 1.3):
+        esn = ESN(input_dim=34, size=120, spectral_radius=radius, seed=7)
+        assert abs(np.max(np.abs(np.linalg.eigvals(esn.W))) - radius) < 1e-6
+
+
+def test_input_weights_values_and_proportions():
+    esn = ESN(input_dim=34, size=600, seed=0)
+    values, counts = np.unique(esn.W_in, return_counts=True)
+    np.testing.assert_array_equal(values, [-0.2, 0.0, 0.2])
+    fractions = counts / esn.W_in.size  # 20,400 draws: 3 sigma is about 0.006
+    np.testing.assert_allclose(fractions, [0.1, 0.8, 0.1], atol=0.01)
+    scaled = ESN(input_dim=34, size=600, seed=0, input_scaling=0.5)
+    np.testing.assert_array_equal(scaled.W_in, 0.5 * esn.W_in)
+
+
+def test_recurrent_weights_are_dense_gaussian_and_bias_zero_by_default():
+    esn = ESN(input_dim=2, size=300, seed=0)
+    assert np.count_nonzero(esn.W) == esn.W.size
+    scaled_back = esn.W / esn.W.std()
+    assert abs(scaled_back.mean()) < 0.01 and abs(np.mean(scaled_back ** 4) - 3) < 0.1  # Gaussian kurtosis
+    np.testing.assert_array_equal(esn.b, 0.0)
+    assert np.all(np.abs(ESN(input_dim=2, size=50, seed=0, bias_scaling=0.4).b) <= 0.4)
+
+
+def test_pools_get_their_leak_rates_in_order():
+    esn = ESN.preset("RECNA2", input_dim=34, seed=0)
+    np.testing.assert_array_equal(esn.leak[:200], 0.1)
+    np.testing.assert_array_equal(esn.leak[200:], 1.0)
+    assert pool_sizes(((1 / 3, 0.1), (1 / 3, 0.5), (1 / 3, 1.0)), 400) == [133, 134, 133]
+    assert pool_sizes(((0.25, 0.1), (0.75, 1.0)), 7) == [2, 5]
+    np.testing.assert_array_equal(leak_rates(((0.25, 0.1), (0.75, 1.0)), 7), [0.1, 0.1, 1, 1, 1, 1, 1])
+
+
+def test_presets_follow_table_2():
+    assert ESN.preset("RECNA1", input_dim=34, seed=0).config.pools == ((1.0, 1.0),)
+    assert ESN.preset("RECNA1", input_dim=34, seed=0).size == 400
+    assert ESN.preset("RECNA2", input_dim=34, seed=0).size == 400
+    recna3 = ESNConfig.preset("RECNA3", input_dim=34)
+    assert recna3.size == 600 and recna3.pools == ((0.5, 0.1), (0.5, 1.0)) and recna3.spectral_radius == 0.9
+
+
+@pytest.mark.parametrize("fields, message", [
+    ({"pools": ((0.5, 0.1), (0.4, 1.0))}, "sum to 1"),
+    ({"pools": ((1.0, 0.0),)}, "leak rate"),
+    ({"spectral_radius": 0.0}, "spectral_radius"),
+    ({"form": "other"}, "form"),
+    ({"dtype": "float16"}, "dtype"),
+    ({"size": 0}, "size"),
+])
+def test_bad_configuration_is_rejected(fields, message):
+    with pytest.raises(ValueError, match=message):
+        ESNConfig(input_dim=3, **fields)
+
+
+def test_parse_pools():
+    assert parse_pools("0.5:0.1, 0.5:1") == ((0.5, 0.1), (0.5, 1.0))
+    with pytest.raises(ValueError, match="fraction:leak"):
+        parse_pools("0.5-0.1")
+
+
+# --------------------------------------------------------------------------- seeds
+def test_same_seed_same_network_different_index_different_network():
+    first = ESN.preset("RECNA1", input_dim=34, seed=5, index=2)
+    again = ESN.preset("RECNA1", input_dim=34, seed=5, index=2)
+    other = ESN.preset("RECNA1", input_dim=34, seed=5, index=3)
+    for name in ("W", "W_in"):
+        np.testing.assert_array_equal(getattr(first, name), getattr(again, name))
+        assert not np.array_equal(getattr(first, name), getattr(other, name))
+    members = ensemble(ESNConfig(input_dim=34, size=50), 4, seed=5)
+    direct = np.random.default_rng(np.random.SeedSequence(5).spawn(4)[3].spawn(4)[0]).standard_normal((50, 50))
+    np.testing.assert_allclose(members[3].W / members[3].W.flat[0], direct / direct.flat[0])
+    assert len({m.W.tobytes() for m in members}) == 4
+
+
+def test_seed_none_is_recorded_and_reproducible():
+    esn = ESN(input_dim=3, size=20, seed=None)
+    np.testing.assert_array_equal(ESN(input_dim=3, size=20, seed=esn.seed).W, esn.W)
+
+
+# --------------------------------------------------------------------------- NMSE and ridge
+def test_nmse_known_values():
+    y_d = np.array([1.0, 2.0, 3.0, 4.0])  # population variance 1.25
+    assert nmse(y_d, y_d) == 0.0
+    assert nmse(y_d, y_d + 1.0) == pytest.approx(1 / 1.25)
+    assert nmse(y_d, np.full(4, y_d.mean())) == pytest.approx(1.0)
+    two = np.stack([y_d, 2 * y_d], axis=1)
+    np.testing.assert_allclose(nmse(two, two + 1.0, per_output=True), [0.8, 0.2])
+    assert nmse(two, two + 1.0) == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="same shape"):
+        nmse(y_d, y_d[:3])
+
+
+def test_ridge_equals_augmented_lstsq():
+    rng = np.random.default_rng(0)
+    X, Y = rng.standard_normal((200, 12)), rng.standard_normal((200, 2))
+    for ridge in (0.0, 1e-3, 0.5):
+        acc = RidgeAccumulator(12, 2)
+        acc.add(X, Y)
+        W_out, b_out = acc.solve(ridge)
+        # Augmented system: [X 1; sqrt(n ridge) I 0] [W_outᵀ; b_out] = [Y; 0]; the bias is free.
+        A = np.block([[X, np.ones((200, 1))], [np.sqrt(200 * ridge) * np.eye(12), np.zeros((12, 1))]])
+        expected = scipy.linalg.lstsq(A, np.vstack([Y, np.zeros((12, 2))]))[0]
+        np.testing.assert_allclose(W_out, expected[:-1].T, atol=1e-10)
+        np.testing.assert_allclose(b_out, expected[-1], atol=1e-10)
+        fitted = X @ W_out.T + b_out
+        np.testing.assert_allclose(acc.nmse(W_out, b_out), nmse(Y, fitted, per_output=True), rtol=1e-9)
+
+
+def test_streaming_accumulation_equals_one_shot():
+    rng = np.random.default_rng(1)
+    X, Y = rng.standard_normal((1000, 20)), rng.standard_normal((1000, 1))
+    one_shot, streamed = RidgeAccumulator(20, 1), RidgeAccumulator(20, 1)
+    one_shot.add(X, Y)
+    for start in range(0, 1000, 137):
+        streamed.add(X[start:start + 137], Y[start:start + 137])
+    np.testing.assert_allclose(streamed.xtx, one_shot.xtx, rtol=1e-12)
+    for a, b in zip(streamed.solve(1e-4), one_shot.solve(1e-4)):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)
+
+
+def test_fit_equals_lstsq_on_reference_states_and_chunking_does_not_matter():
+    U, Y = toy_task(600)
+    esn = ESN(input_dim=5, size=30, dtype="float64", seed=2)
+    error = esn.fit(U, Y, washout=50, ridge=0.0, state_noise=0.0, chunk_steps=97)
+    X = reference_states(esn, U)[50:]
+    solution = np.linalg.lstsq(np.hstack([X, np.ones((550, 1))]), Y[50:], rcond=None)[0]
+    np.testing.assert_allclose(esn.W_out[0], solution[:-1], rtol=1e-5, atol=1e-6)
+    assert esn.b_out[0] == pytest.approx(solution[-1], rel=1e-5, abs=1e-6)
+    assert error == esn.training_nmse
+    assert error == pytest.approx(nmse(Y[50:], X @ solution[:-1] + solution[-1]), rel=1e-6)
+    other = ESN(input_dim=5, size=30, dtype="float64", seed=2)
+    other.fit(U, Y, washout=50, ridge=0.0, state_noise=0.0, chunk_steps=4096)
+    np.testing.assert_allclose(other.W_out, esn.W_out, rtol=1e-8, atol=1e-10)
+
+
+def test_fit_learns_the_toy_task_and_predicts_it():
+    U, Y = toy_task(3000)
+    esn = ESN(input_dim=5, size=100, seed=0)
+    error = esn.fit(U, Y, washout=100)
+    assert error < 0.05
+    U_test, Y_test = toy_task(1000, seed=9)
+    assert nmse(Y_test[100:], esn.predict(U_test)[100:]) < 0.1
+
+
+def test_fit_on_a_list_of_sequences():
+    (U1, Y1), (U2, Y2) = toy_task(400, seed=1), toy_task(500, seed=2)
+    esn = ESN(input_dim=5, size=30, dtype="float64", seed=0)
+    esn.fit([(U1, Y1), (U2, Y2)], washout=20, ridge=1e-8, state_noise=0.0)
+    X = np.vstack([reference_states(esn, U1)[20:], reference_states(esn, U2)[20:]])
+    acc = RidgeAccumulator(30, 1)
+    acc.add(X, np.concatenate([Y1[20:], Y2[20:]])[:, None])
+    W_out, b_out = acc.solve(1e-8)
+    np.testing.assert_allclose(esn.W_out, W_out, rtol=1e-6, atol=1e-8)
+    assert esn.training["training_steps"] == 860 and esn.training["training_sequences"] == 2
+
+
+def test_progress_reports_fractions_up_to_one():
+    U, Y = toy_task(1000)
+    seen: list[float] = []
+    ESN(input_dim=5, size=20, seed=0).fit(U, Y, washout=10, progress=seen.append, chunk_steps=100)
+    assert seen[0] == 0.0 and seen[-1] == 1.0 and len(seen) >= 10 and seen == sorted(seen)
+
+
+def test_progress_exception_aborts_and_leaves_network_untrained():
+    U, Y = toy_task(500)
+    esn = ESN(input_dim=5, size=20, seed=0)
+
+    def cancel(fraction: float) -> None:
+        if fraction > 0.3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        esn.fit(U, Y, progress=cancel, chunk_steps=100)
+    assert esn.W_out is None and esn.training_nmse is None
+
+
+# --------------------------------------------------------------------------- noise
+def test_state_noise_is_used_only_while_fitting():
+    U, Y = toy_task(400)
+    esn = ESN(input_dim=5, size=30, dtype="float64", seed=0)
+    quiet = ESN(input_dim=5, size=30, dtype="float64", seed=0)
+    esn.fit(U, Y, washout=10, state_noise=1e-2)
+    quiet.fit(U, Y, washout=10, state_noise=0.0)
+    assert not np.allclose(esn.W_out, quiet.W_out)
+    refit = ESN(input_dim=5, size=30, dtype="float64", seed=0)
+    refit.fit(U, Y, washout=10, state_noise=1e-2)
+    np.testing.assert_array_equal(refit.W_out, esn.W_out)  # the noise generator is seeded
+    # Predictions, runs and steps are noise-free: the reference loop without noise.
+    reference = reference_states(esn, U)
+    np.testing.assert_allclose(esn.run(U), reference, atol=1e-12)
+    np.testing.assert_allclose(esn.predict(U), reference @ esn.W_out[0] + esn.b_out[0], atol=1e-9)
+
+
+def test_state_noise_enters_the_tanh_argument_with_the_given_variance():
+    esn = ESN(input_dim=2, size=10, dtype="float64", seed=0)
+    U = np.zeros((3, 2))
+    blocks = list(esn._harvest(U, chunk_steps=10, noise_rng=np.random.default_rng(5), noise_std=0.1))
+    noise = 0.1 * np.random.default_rng(5).standard_normal((3, 10))
+    np.testing.assert_allclose(blocks[0][1], reference_states(esn, U, noise), atol=1e-12)
+
+
+# --------------------------------------------------------------------------- closed loop
+@pytest.mark.parametrize("form", ["paper", "common"])
+def test_step_by_step_equals_batch_predict(form):
+    U, Y = toy_task(500)
+    esn = ESN(input_dim=5, size=40, pools=((0.5, 0.1), (0.5, 1.0)), form=form, seed=1)
+    esn.fit(U, Y, washout=20)
+    batch = esn.predict(U)
+    esn.reset()
+    steps = np.array([esn.step(u) for u in U])
+    assert isinstance(esn.step(U[0]), float)
+    np.testing.assert_allclose(steps, batch, atol=1e-4 * np.abs(batch).max())
+    esn.reset()
+    for u in U[:100]:
+        esn.step(u)
+    np.testing.assert_allclose(esn.state, esn.run(U[:100])[-1], atol=1e-5)
+
+
+def test_step_with_several_outputs_returns_the_preallocated_array():
+    U, Y = toy_task(300)
+    esn = ESN(input_dim=5, size=20, seed=0)
+    esn.fit(U, np.stack([Y, -Y], axis=1), washout=10)
+    first = esn.step(U[0])
+    assert first.shape == (2,) and esn.predict(U).shape == (300, 2)
+    second = esn.step(U[1])
+    assert second is first  # overwritten by the next call: copy to keep
+    esn_column = ESN(input_dim=5, size=20, seed=0)
+    esn_column.fit(U, Y[:, None], washout=10)
+    assert esn_column.predict(U).shape == (300, 1)
+
+
+def test_state_get_and_set_copy():
+    U, Y = toy_task(200)
+    esn = ESN(input_dim=5, size=20, seed=0)
+    esn.fit(U, Y, washout=10)
+    for u in U[:50]:
+        esn.step(u)
+    saved = esn.state
+    saved_copy = saved.copy()
+    after = [esn.step(u) for u in U[50:60]]
+    np.testing.assert_array_equal(saved, saved_copy)  # the getter handed out a copy
+    esn.state = saved
+    assert [esn.step(u) for u in U[50:60]] == after
+    esn.reset()
+    np.testing.assert_array_equal(esn.state, 0.0)
+    with pytest.raises(ValueError, match=r"state must have shape \(20,\)"):
+        esn.state = np.zeros(21)
+
+
+# --------------------------------------------------------------------------- bad shapes
+def test_bad_shapes_give_clear_errors():
+    U, Y = toy_task(200)
+    esn = ESN(input_dim=5, size=20, seed=0)
+    with pytest.raises(RuntimeError, match="trained readout"):
+        esn.step(U[0])
+    with pytest.raises(ValueError, match=r"U must have shape \(T, 5\), got \(200, 4\)"):
+        esn.fit(U[:, :4], Y)
+    with pytest.raises(ValueError, match=r"Y must have shape \(200,\)"):
+        esn.fit(U, Y[:100])
+    with pytest.raises(ValueError, match="washout"):
+        esn.fit(U, Y, washout=200)
+    with pytest.raises(ValueError, match="NaN"):
+        esn.fit(np.full_like(U, np.nan), Y)
+    with pytest.raises(ValueError, match="ridge"):
+        esn.fit(U, Y, ridge=-1.0)
+    with pytest.raises(ValueError, match="pairs"):
+        esn.fit(U)
+    esn.fit(U, Y, washout=10)
+    with pytest.raises(ValueError, match=r"u must have shape \(5,\), got \(4,\)"):
+        esn.step(U[0, :4])
+    with pytest.raises(ValueError, match=r"u must have shape \(5,\), got \(\)"):
+        esn.step(1.0)
+    with pytest.raises(ValueError, match=r"U must have shape \(T, 5\)"):
+        esn.predict(U[0])
+    assert isinstance(esn.step(list(U[0])), float)  # any array-like of the right shape

@@ -1,0 +1,122 @@
+"""INASY parameters: one frozen dataclass, the DAC design values as defaults.
+
+Every default says where it comes from. The sources (the paper, INASY's papers [1, 2] as far as
+they are known, Verschure's DAC) give the structure; the numbers marked "prototype" come from a
+feasibility study recorded in ``/work/shared/notes/inasy-teacher.md`` and were re-checked here
+(see ``docs/teacher.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class InasyParams:
+    """The learning rule, its rates and the innate reflexes of the INASY teacher.
+
+    Learning rule (DAC, Verschure et al. 1992), per module (aversive ``av``, appetitive ``ap``):
+
+        h_j = US_j + sum_{k in RF(j)} w_jk s_k          (RF(j): rays within ``field`` of j)
+        c_j = min(h_j, 1) if h_j >= theta else 0
+        dw_jk = (eta * c_j * e_k - eps * c_j * w_jk) / N   (N = number of rays)
+
+    where ``s_k`` is the conditioned stimulus (CS) on ray ``k`` and ``e_k`` its trace
+    ``e_k = max(s_k, trace * e_k)``.
+
+    Attributes:
+        n_rays: sensors the teacher reads (the robot's 17).
+        fov_deg: their spread, -fov/2 (right) .. +fov/2 (left), as in the simulator (180).
+        theta: activation threshold of a response unit. 0.5 is the DAC reference value.
+        field: half-width of a unit's receptive field in rays. DAC connects every CS to every
+            unit; the prototype found that unstable (the first unit to fire grew weights from
+            every ray and the robot circled), so unit j sees rays j-2..j+2 only (prototype).
+        eta_av, eps_av: aversive learning and forgetting rates. The prototype's 0.4 and 2
+            (DAC reimplementations use eta 0.05-0.1 with eps 0.5 and a global forgetting term,
+            which the prototype found unstable). The forgetting term is per unit (eps c_j w_jk),
+            so a weight decays only while its unit is active: the fixed point w = (eta/eps) s
+            makes a unit fire at the distance where it was last active, self-limiting.
+        eta_ap, eps_ap: appetitive rates. Yellow lights only 1-3 rays, so the aversive ratio
+            eta/eps = 0.2 would leave h = sum w s below theta; eps 0.8 gives a fixed point of 0.5
+            per ray, so one ray of yellow reaches threshold after conditioning (chosen here).
+        trace_av: CS trace decay for aversion. 0: a collision leaves the robot where it was, so
+            the CS at the collision step is the one that preceded it.
+        trace_ap: CS trace decay for attraction. A captured target vanishes in the same step, so
+            the CS must be remembered for the US to meet it (forward conditioning with a stimulus
+            trace); 0.9 keeps 90 % of the previous step's yellow.
+        us_spread: the collision/capture US on the neighbours of the contact sector (prototype
+            0.5), so the response generalises over the two rays nearest the bearing.
+        aversive_turn_deg: the aversive reflex's largest turn (the actuator's 15 degrees).
+        aversive_floor: aversive turn = aversive_turn_deg * (floor + (1-floor) cos(bearing)):
+            full turn for a frontal threat, 30 % for one at the side (prototype 0.3).
+        frontal_deg: a threat whose activity-weighted bearing is within this of straight ahead is
+            a tie: the robot turns to the side with more free space and keeps that side for the
+            whole aversive episode (prototype: without it the turn flipped every step). 12 degrees
+            is just over one sensor spacing (11.25).
+        appetitive_gain: appetitive turn = gain * bearing of the attractive sector, clipped.
+            1: aim straight at it.
+        drift_std_deg, drift_tau: when neither module is active the robot goes straight with a
+            slow Ornstein-Uhlenbeck wander (std 1 degree, time constant 50 steps; prototype). Without
+            it the frozen teacher fell into cycles in E3 (the "unsuitable cyclic trajectories" of
+            [1]). 0 disables it (then the teacher uses no randomness at all).
+        max_turn_deg: the output is clipped to this (the actuator's 15 degrees).
+    """
+
+    n_rays: int = 17
+    fov_deg: float = 180.0
+    theta: float = 0.5
+    field: int = 2
+    eta_av: float = 0.4
+    eps_av: float = 2.0
+    eta_ap: float = 0.4
+    eps_ap: float = 0.8
+    trace_av: float = 0.0
+    trace_ap: float = 0.9
+    us_spread: float = 0.5
+    aversive_turn_deg: float = 15.0
+    aversive_floor: float = 0.3
+    frontal_deg: float = 12.0
+    appetitive_gain: float = 1.0
+    drift_std_deg: float = 1.0
+    drift_tau: float = 50.0
+    max_turn_deg: float = 15.0
+
+    def __post_init__(self):
+        if self.n_rays < 1 or self.field < 0:
+            raise ValueError(f"n_rays must be >= 1 and field >= 0, got {self.n_rays}, {self.field}")
+        for name in ("theta", "drift_tau", "max_turn_deg", "fov_deg"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        for name in ("eta_av", "eps_av", "eta_ap", "eps_ap", "drift_std_deg", "us_spread",
+                     "aversive_turn_deg", "frontal_deg", "appetitive_gain"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        for name in ("trace_av", "trace_ap", "aversive_floor"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+
+    def angles_deg(self) -> np.ndarray:
+        if self.n_rays == 1:
+            return np.zeros(1)
+        return np.linspace(-self.fov_deg / 2, self.fov_deg / 2, self.n_rays)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "InasyParams":
+        """Build from a dict; unknown keys raise ValueError (missing ones take the defaults)."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown teacher parameter(s): {', '.join(unknown)}")
+        return cls(**data)
+
+    def packed(self) -> np.ndarray:
+        """The numbers the compiled step reads, in :data:`teacher.kernel` order."""
+        return np.array([self.theta, self.field, self.eta_av, self.eps_av, self.eta_ap, self.eps_ap,
+                         self.trace_av, self.trace_ap, self.us_spread, self.aversive_turn_deg,
+                         self.aversive_floor, self.frontal_deg, self.appetitive_gain,
+                         self.drift_std_deg, self.drift_tau, self.max_turn_deg], dtype=np.float64)

@@ -40,6 +40,8 @@ class _Parser:
     def keys(self, obj: Any, place: str, allowed: tuple[str, ...], required: tuple[str, ...]) -> dict:
         if not isinstance(obj, dict):
             raise self.fail(place or "document", f"expected an object, got {_type_name(obj)}")
+        for key in getattr(obj, "duplicates", ()):
+            raise self.fail(_join(place, key), f"duplicate key {key!r}")
         for key in obj:
             if key not in allowed:
                 close = difflib.get_close_matches(key, allowed, n=1)
@@ -168,8 +170,9 @@ def _join(place: str, key: str) -> str:
 
 
 def _type_name(value: Any) -> str:
+    kind = dict if isinstance(value, dict) else type(value)  # decoded objects are a dict subclass
     return {dict: "an object", list: "a list", str: "a string", bool: "a boolean",
-            type(None): "null", int: "a number", float: "a number"}.get(type(value), type(value).__name__)
+            type(None): "null", int: "a number", float: "a number"}.get(kind, type(value).__name__)
 
 
 def _short(value: Any) -> str:
@@ -177,16 +180,26 @@ def _short(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def _reject_constant(name: str):
-    raise ValueError(f"{name} is not allowed (numbers must be finite)")
+def _read_constant(name: str) -> float:
+    # NaN, Infinity, -Infinity are read as floats so that _Parser.number rejects them with their place.
+    return float(name)
+
+
+class _Object(dict):
+    """A decoded JSON object; ``duplicates`` lists keys that occurred more than once."""
+
+    duplicates: tuple[str, ...] = ()
 
 
 def _no_duplicates(pairs):
-    out = {}
+    out = _Object()
+    seen_twice = []
     for key, value in pairs:
         if key in out:
-            raise ValueError(f"duplicate key {key!r}")
+            seen_twice.append(key)
         out[key] = value
+    if seen_twice:
+        out.duplicates = tuple(seen_twice)  # reported with its place by _Parser.keys
     return out
 
 
@@ -205,7 +218,7 @@ def loads_world(text: str | bytes, source: str = "<memory>") -> World:
         except UnicodeDecodeError as exc:
             raise WorldError(source, "", f"not UTF-8 text (byte {exc.start})") from None
     try:
-        doc = json.loads(text, parse_constant=_reject_constant, object_pairs_hook=_no_duplicates)
+        doc = json.loads(text, parse_constant=_read_constant, object_pairs_hook=_no_duplicates)
     except json.JSONDecodeError as exc:
         raise WorldError(source, f"line {exc.lineno} column {exc.colno}", f"malformed JSON: {exc.msg}") from None
     except ValueError as exc:

@@ -227,7 +227,7 @@ def test_too_few_vertices_is_refused(editor):
 
 
 def test_collinear_polygon_is_refused(editor):
-    refused(editor, "add_polygon", [(100, 100), (150, 150), (200, 200)], match="zero area|self-intersect")
+    refused(editor, "add_polygon", [(100, 100), (150, 150), (200, 200)], match="collinear")
 
 
 def test_degenerate_rectangle_is_refused(editor):
@@ -359,23 +359,25 @@ op = st.one_of(
     st.tuples(st.just("add_polygon"), st.lists(st.tuples(coord, coord), min_size=0, max_size=6)),
     st.tuples(st.just("add_target"), coord, coord, st.floats(1, 80)),
     st.tuples(st.just("set_start"), coord, coord, st.floats(-360, 360)),
-    st.tuples(st.just("move"), st.integers(0, 6), small, small),
-    st.tuples(st.just("delete"), st.integers(0, 6)),
+    st.tuples(st.just("move"), st.integers(0, 3), small, small),
+    st.tuples(st.just("delete"), st.integers(0, 3)),
     st.tuples(st.just("resize_bounds"), st.floats(-200, 100), st.floats(-200, 100), st.floats(700, 1200), st.floats(700, 1200)),
     st.tuples(st.just("undo")),
     st.tuples(st.just("redo")),
 )
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(op, max_size=25))
 def test_random_edits_keep_the_world_valid_and_round_trippable(ops):
     ed = WorldEditor(new_world(1000, 1000))
+    ed.add_rectangle((100, 100), (200, 200))
+    ed.add_target(800, 800, 20)
     for name, *args in ops:
         before = ed.world
         try:
             getattr(ed, name)(*args)
         except WorldError:
             assert ed.world is before
-        check_world(ed.world)
+        check_world(ed.world)  # the incremental checks agree with the full file validation
     assert loads_world(ed.to_json()) == ed.world

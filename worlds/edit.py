@@ -30,7 +30,7 @@ from contextlib import contextmanager
 from dataclasses import replace
 from typing import Any, Iterable, Sequence
 
-from shapely.geometry import Point, Polygon
+from shapely.geometry import MultiPoint, Point, Polygon
 from shapely.validation import explain_validity
 
 from worlds.errors import WorldError
@@ -311,11 +311,13 @@ def add_polygon(world: World, vertices: Iterable[Sequence[float]], *, kind: str 
     distinct = len(set(ring))
     if distinct < 3:
         raise _fail(world, f"{place}.geometry", f"a polygon needs at least 3 distinct vertices, got {distinct}")
+    if MultiPoint(ring).convex_hull.area <= 0:
+        raise _fail(world, f"{place}.geometry", "degenerate polygon: its vertices are collinear (zero area)")
     polygon = Polygon(ring)
     if not polygon.is_valid:
         raise _fail(world, f"{place}.geometry", f"self-intersecting polygon: {_validity_problem(polygon)}")
     if polygon.area <= 0:
-        raise _fail(world, f"{place}.geometry", "degenerate polygon: its vertices are collinear (zero area)")
+        raise _fail(world, f"{place}.geometry", "degenerate polygon (zero area)")
     entity = Entity(kind=kind, geometry=polygon_geometry(ring), name=_name(world, name, f"{place}.name"))
     return _with_entity(world, entity)
 

@@ -343,6 +343,19 @@ def test_new_world_saved_is_accepted_by_check_world(editor, tmp_path):
     assert loads_world(path.read_text()) == editor.world
 
 
+def test_saved_text_passes_the_check_world_command_itself(e1, tmp_path, capsys):
+    """The check-world command run directly (does not depend on every other CLI command importing)."""
+    import argparse
+
+    from app.commands import check_world as check_world_command
+
+    e1.add_target(1500, 250, 20)
+    path = tmp_path / "edited.json"
+    path.write_text(e1.to_json())
+    assert check_world_command.run(argparse.Namespace(world=str(path), json=False)) == 0
+    assert "valid" in capsys.readouterr().out
+
+
 def test_editor_refuses_an_invalid_starting_world():
     bad = World(name="bad", bounds=(0.0, 0.0, 100.0, 100.0), start_pose=(5.0, 5.0, 0.0))
     with pytest.raises(WorldError, match="outer wall") as info:

@@ -4,7 +4,8 @@ Format ``recna-teacher`` version 1 (``docs/teacher.md``):
 
 * ``weights`` (2, n, n) float64: aversive then appetitive CS-to-unit weights;
 * ``meta``: a JSON object ``{"format": "recna-teacher", "format_version": 1, "params": {...},
-  "seed": int|null, "world": str|null, "steps_learned": int, "name": str}``.
+  "seed": int|null, "world": str|null, "steps_learned": int, "name": str, "history": [...]}``
+  (``history``: one ``{"world", "seed", "steps"}`` per learning run, written by ``recna teach``).
 """
 
 from __future__ import annotations
@@ -28,9 +29,12 @@ class TeacherFileError(ValueError):
 
 
 def save_teacher(inasy: Inasy, path: str | os.PathLike, *, seed: int | None, world_name: str | None,
-                 steps_learned: int | None = None) -> Path:
-    """Write the teacher's weights and metadata to ``path`` atomically; returns the path."""
-    meta = {"format": TEACHER_FORMAT, "format_version": TEACHER_VERSION, "name": inasy.name,
+                 steps_learned: int | None = None, extra: dict | None = None) -> Path:
+    """Write the teacher's weights and metadata to ``path`` atomically; returns the path.
+
+    ``extra`` (JSON-serialisable) is merged into the metadata first, e.g. a learning history.
+    """
+    meta = {**(extra or {}), "format": TEACHER_FORMAT, "format_version": TEACHER_VERSION, "name": inasy.name,
             "params": inasy.params.to_dict(), "seed": seed, "world": world_name,
             "steps_learned": int(inasy.steps_learned if steps_learned is None else steps_learned)}
     return write_npz(path, meta, weights=np.ascontiguousarray(inasy.weights, dtype=np.float64))

@@ -1,0 +1,46 @@
+"""``recna record``: record a demonstration of a frozen teacher."""
+
+from __future__ import annotations
+
+import argparse
+
+from app.commands.teach import positive_int, seed_int
+from app.controllers import ControllerFileError, load_controller
+from app.demo import DemoFileError, describe, load_demo, record_demo
+from app.episode import run_generators
+from app.output import emit, progress
+from sim import RobotParams, Simulator
+from teacher import TeacherFileError
+from worlds import WorldError, load_world
+
+NAME = "record"
+HELP = "Record a demonstration (.npz) of a frozen teacher for imitation learning."
+ERRORS = (WorldError, TeacherFileError, ControllerFileError, DemoFileError)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--world", required=True, metavar="W", help="E1..E4 or a world file")
+    parser.add_argument("--teacher", required=True, metavar="TEACHER.npz", help="a teacher file, or 'reflex'")
+    parser.add_argument("--steps", required=True, type=positive_int, metavar="N", help="steps to record")
+    parser.add_argument("--seed", required=True, type=seed_int, metavar="S", help="seed of the run")
+    parser.add_argument("--out", required=True, metavar="DEMO.npz", help="where to save the demonstration")
+    parser.add_argument("--chunk", type=positive_int, default=5000, metavar="K",
+                        help="rewrite the file with everything so far every K steps (default 5000)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+
+def run(args: argparse.Namespace) -> int:
+    world = load_world(args.world)
+    sim = Simulator(world, RobotParams())
+    sim_rng, ctrl_rng = run_generators(args.seed)
+    teacher = load_controller(args.teacher, rng=ctrl_rng)
+    with progress(args.steps, f"record {world.name}") as bar:
+        path = record_demo(sim, teacher, args.steps, sim_rng, args.out, chunk=args.chunk,
+                           meta_extra={"seed": args.seed, "teacher_file": str(args.teacher)},
+                           progress=lambda done: bar.update(done - bar.n))
+    demo = load_demo(path)
+    summary = {"out": str(path), "world": world.name, "seed": args.seed, "teacher": str(args.teacher),
+               "steps": demo.steps, "collisions": int(demo.collision.sum()),
+               "captures": int(demo.capture.sum()), "complete": demo.complete}
+    emit(summary, f"recorded {describe(demo)} -> {path}", as_json=args.json)
+    return 0

@@ -1,0 +1,71 @@
+"""``recna teach``: let the INASY teacher learn online in a world and save it."""
+
+from __future__ import annotations
+
+import argparse
+
+from app.episode import run_generators
+from app.learn import learn
+from app.output import emit, progress
+from sim import RobotParams, Simulator
+from teacher import Inasy, InasyParams, TeacherFileError, load_teacher, save_teacher
+from worlds import WorldError, load_world
+
+NAME = "teach"
+HELP = "Let the INASY teacher learn online (from scratch or from --from) and save it."
+ERRORS = (WorldError, TeacherFileError)
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def seed_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--world", required=True, metavar="W", help="E1..E4 or a world file")
+    parser.add_argument("--steps", required=True, type=positive_int, metavar="N", help="learning steps")
+    parser.add_argument("--seed", required=True, type=seed_int, metavar="S", help="seed of the run")
+    parser.add_argument("--out", required=True, metavar="TEACHER.npz", help="where to save the teacher")
+    parser.add_argument("--from", dest="start", metavar="TEACHER.npz", help="go on learning from this teacher")
+    parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+
+def run(args: argparse.Namespace) -> int:
+    world = load_world(args.world)
+    sim = Simulator(world, RobotParams())
+    sim_rng, ctrl_rng = run_generators(args.seed)
+    if args.start:
+        inasy = load_teacher(args.start, rng=ctrl_rng)
+        history = list(inasy.meta.get("history", []))
+    else:
+        inasy = Inasy(InasyParams(), rng=ctrl_rng)
+        history = []
+    before = inasy.steps_learned
+    with progress(args.steps, f"teach {world.name}") as bar:
+        curve = learn(sim, inasy, args.steps, sim_rng, progress=lambda done: bar.update(done - bar.n))
+    history.append({"world": world.name, "seed": args.seed, "steps": curve.steps})
+    save_teacher(inasy, args.out, seed=args.seed, world_name=world.name, steps_learned=inasy.steps_learned,
+                 extra={"history": history})
+    summary = {"world": world.name, "seed": args.seed, "out": str(args.out), "from": args.start,
+               "steps_learned_before": before, "steps_learned": inasy.steps_learned, **curve.summary()}
+    human = (f"teacher learned {curve.steps:,} steps in {world.name} (seed {args.seed}; "
+             f"{inasy.steps_learned:,} in all) in {curve.result.seconds:.2f} s -> {args.out}\n"
+             f"  {summary['collisions']} collisions, {summary['captures']} captures, "
+             f"coverage {curve.result.coverage:.3f}\n{curve.table()}")
+    emit(summary, human, as_json=args.json)
+    return 0

@@ -1,0 +1,63 @@
+"""Controllers by name or file: ``"reflex"`` or a controller ``.npz`` whose meta says what it is.
+
+The one place where controller file formats plug in is :data:`LOADERS`, keyed by the file's
+``meta["format"]`` tag. The INASY teacher (``recna-teacher``) is registered here; the RECNA
+reservoir model registers its own tag (``LOADERS["<its tag>"] = loader`` or
+:func:`register_loader`), and ``recna eval --controller FILE`` then runs it unchanged.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from sim import Controller
+from teacher import TEACHER_FORMAT, load_teacher, reflex_only
+from teacher.npzfile import read_meta
+
+#: A loader gets the file's path, its decoded meta, and the controller's generator.
+ControllerLoader = Callable[[Path, dict, np.random.Generator], Controller]
+
+
+class ControllerFileError(ValueError):
+    """A controller spec that is neither ``reflex`` nor a known controller file (one line)."""
+
+
+def _load_teacher(path: Path, meta: dict, rng: np.random.Generator) -> Controller:
+    return load_teacher(path, rng=rng)
+
+
+LOADERS: dict[str, ControllerLoader] = {
+    TEACHER_FORMAT: _load_teacher,
+    # The RECNA reservoir model's format tag is added here by its package (see module docstring).
+}
+
+BUILTIN_SPECS = ("reflex",)
+
+
+def register_loader(format_tag: str, loader: ControllerLoader) -> None:
+    """Make ``load_controller`` open files whose ``meta["format"]`` is ``format_tag``."""
+    LOADERS[format_tag] = loader
+
+
+def load_controller(spec: str, *, rng: np.random.Generator) -> Controller:
+    """``"reflex"`` (the reflex-only INASY baseline) or a controller file, loaded frozen.
+
+    Raises:
+        ControllerFileError: unknown spec or file format; the format's own error (e.g.
+            :class:`teacher.TeacherFileError`) for a corrupt file of a known format.
+    """
+    if spec == "reflex":
+        return reflex_only(rng)
+    path = Path(spec)
+    if not path.exists():
+        raise ControllerFileError(f"{spec}: no such file (a controller is 'reflex' or a controller .npz file)")
+    meta = read_meta(path, ControllerFileError)
+    tag = meta.get("format")
+    loader = LOADERS.get(tag) if isinstance(tag, str) else None
+    if loader is None:
+        known = ", ".join(sorted(LOADERS))
+        raise ControllerFileError(f"{spec}: not a controller file (format {tag!r}; known formats: {known})")
+    return loader(path, meta, rng)

@@ -172,7 +172,7 @@ class Simulator:
         if blocked:
             if not in_contact:
                 collision = True
-                bearing = _wrap_deg(math.degrees(math.atan2(qy - y, qx - x)) - heading)
+                bearing = _wrap_deg(math.degrees(math.atan2(qy - ny, qx - nx)) - heading)
             in_contact = True
         else:
             x, y = nx, ny

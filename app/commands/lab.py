@@ -1,0 +1,93 @@
+"""``recna lab``: serve the interactive lab (viser) or, with ``--headless``, run its core for N steps."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+import threading
+import time
+
+from app.errors import UsageError
+from app.output import emit
+from worlds import WorldError
+
+NAME = "lab"
+HELP = "Serve the interactive RECNA lab in the browser (or run it headless for N steps)."
+ERRORS = (WorldError,)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--world", default="E1", metavar="E1..E4|FILE", help="the world to start in (default E1)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
+    parser.add_argument("--port", type=int, default=8080, help="port (default 8080; the next free one if busy)")
+    parser.add_argument("--seed", type=int, default=0, help="root seed of the lab (default 0)")
+    parser.add_argument("--data", metavar="DIR", default=None,
+                        help="the lab folder for recordings, models, teachers, worlds (default ~/.local/share/recna-lab)")
+    parser.add_argument("--headless", action="store_true", help="no server: run the lab core for --steps steps")
+    parser.add_argument("--steps", type=int, default=None, help="steps to run with --headless")
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.lab.core import LabCore, LabError
+    from app.lab.store import LabStore
+
+    if args.headless and (args.steps is None or args.steps < 1):
+        raise UsageError("--headless needs --steps N (N >= 1)")
+    if args.steps is not None and not args.headless:
+        raise UsageError("--steps only goes with --headless")
+    if not 0 <= args.port <= 65535:
+        raise UsageError(f"--port must be 0..65535, got {args.port}")
+    try:
+        core = LabCore(args.world, seed=args.seed, data=LabStore(args.data),
+                       speed=math.inf if args.headless else 30.0, playing=not args.headless)
+    except LabError as exc:
+        raise UsageError(str(exc)) from None
+    if args.headless:
+        return _headless(core, args.steps)
+    return _serve(core, args)
+
+
+def _headless(core, steps: int) -> int:
+    started = time.perf_counter()
+    core.start()
+    try:
+        core.run_until(steps).result(10)
+        while core.total < steps:
+            time.sleep(0.01)
+    finally:
+        core.stop()
+    seconds = time.perf_counter() - started
+    summary = core.summary()
+    summary.update({"headless": True, "seconds": round(seconds, 3),
+                    "steps_per_second": round(core.total / seconds, 1) if seconds > 0 else None})
+    emit(summary, "", as_json=True)
+    return 0
+
+
+def _serve(core, args) -> int:
+    from app.lab.dashboard import serve
+
+    if args.host not in ("127.0.0.1", "localhost", "::1"):
+        print(f"recna lab: warning: listening on {args.host}: anyone who can reach port {args.port} "
+              "controls this lab (and can write to its data folder)", file=sys.stderr)
+    core.start()
+    server, dash = serve(core, host=args.host, port=args.port)
+    port = server.get_port()
+    host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
+    print(f"RECNA lab: http://{host}:{port}  (data: {core.store.root}; Ctrl-C to stop)", flush=True)
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        while not stop.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        dash.stop()
+        core.stop()
+        server.stop()
+    print("RECNA lab: stopped", file=sys.stderr)
+    return 0

@@ -33,14 +33,19 @@ class InasyParams:
         field: half-width of a unit's receptive field in rays. DAC connects every CS to every
             unit; the prototype found that unstable (the first unit to fire grew weights from
             every ray and the robot circled), so unit j sees rays j-2..j+2 only (prototype).
-        eta_av, eps_av: aversive learning and forgetting rates. The prototype's 0.4 and 2
-            (DAC reimplementations use eta 0.05-0.1 with eps 0.5 and a global forgetting term,
-            which the prototype found unstable). The forgetting term is per unit (eps c_j w_jk),
-            so a weight decays only while its unit is active: the fixed point w = (eta/eps) s
-            makes a unit fire at the distance where it was last active, self-limiting.
-        eta_ap, eps_ap: appetitive rates. Yellow lights only 1-3 rays, so the aversive ratio
-            eta/eps = 0.2 would leave h = sum w s below theta; eps 0.8 gives a fixed point of 0.5
-            per ray, so one ray of yellow reaches threshold after conditioning (chosen here).
+        eta_av, eps_av: aversive learning and forgetting rates: eta 0.4 (prototype), eps 1.5
+            (measured here: the prototype's 2 left corners, seen by only 1-2 rays, below
+            threshold, 16 collisions per 100k in E1; 1.0-1.3 avoid better but keep the robot so
+            far from walls that E1 coverage in 10k steps drops below 0.5; docs/teacher.md).
+            The forgetting term is per unit (eps c_j w_jk), so a weight decays only while its
+            unit is active; the fixed point w = (eta/eps) s makes units fire where they last
+            fired, self-limiting. (DAC reimplementations use eta 0.05-0.1, eps 0.5 with a global
+            forgetting term, which the prototype found unstable.)
+        eta_ap, eps_ap: appetitive rates, 2 and 2. A capture is a single US step (the target
+            vanishes), so with the aversive rate 0.4 one capture adds only 0.02 to a weight and
+            the module never reached threshold in 50k steps of E3; eta 2 adds ~0.1 per capture,
+            and eps = eta puts the fixed point at w = s, so a conditioned unit fires on one or two
+            yellow rays.
         trace_av: CS trace decay for aversion. 0: a collision leaves the robot where it was, so
             the CS at the collision step is the one that preceded it.
         trace_ap: CS trace decay for attraction. A captured target vanishes in the same step, so
@@ -69,9 +74,9 @@ class InasyParams:
     theta: float = 0.5
     field: int = 2
     eta_av: float = 0.4
-    eps_av: float = 2.0
-    eta_ap: float = 0.4
-    eps_ap: float = 0.8
+    eps_av: float = 1.5
+    eta_ap: float = 2.0
+    eps_ap: float = 2.0
     trace_av: float = 0.0
     trace_ap: float = 0.9
     us_spread: float = 0.5

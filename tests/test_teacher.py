@@ -1,0 +1,183 @@
+"""The INASY teacher: reflexes, conditioning, freezing, determinism, save/load."""
+
+import numpy as np
+import pytest
+
+from app.episode import run_episode, run_generators
+from app.learn import learn
+from sim import NO_EVENTS, Capture, Events, Observation, RobotParams, Simulator
+from teacher import Inasy, InasyParams, TeacherFileError, load_teacher, reflex_only, save_teacher
+from worlds import load_world
+
+N = 17
+ANGLES = RobotParams().sensor_angles_deg()
+
+
+@pytest.fixture(scope="module")
+def e1():
+    return Simulator(load_world("E1"), RobotParams())
+
+
+@pytest.fixture(scope="module")
+def learned(e1):
+    sim_rng, ctrl_rng = run_generators(11)
+    t = Inasy(rng=ctrl_rng)
+    curve = learn(e1, t, 8000, sim_rng)
+    return t, curve
+
+
+def obs(distance=1.0, colour=0.0):
+    return Observation(distance=np.full(N, distance, float), colour=np.full(N, colour, float))
+
+
+def wall_ahead(d):
+    """A blue wall in front: the three central rays read d, the rest nothing."""
+    distance = np.ones(N)
+    colour = np.zeros(N)
+    distance[7:10] = d
+    colour[7:10] = -1.0
+    return Observation(distance=distance, colour=colour)
+
+
+def test_weights_start_at_zero_and_reflexes_act():
+    t = Inasy(rng=np.random.default_rng(0))
+    assert not t.weights.any()
+    # With nothing sensed and no events the robot goes (almost) straight: only the small drift.
+    turns = [t.act(obs(), NO_EVENTS) for _ in range(200)]
+    assert max(abs(x) for x in turns) < 5.0
+    # A collision on the left makes it turn right (negative), on the right left.
+    t.reset()
+    assert t.act(wall_ahead(0.0), Events(collision=True, collision_bearing=40.0, blocked=True)) < -5
+    t.reset()
+    assert t.act(wall_ahead(0.0), Events(collision=True, collision_bearing=-40.0, blocked=True)) > 5
+    # A capture on the left makes it turn toward it.
+    t.reset()
+    assert t.act(obs(), Events(captures=(Capture(0, 30.0),))) > 5
+
+
+def test_reflex_only_never_learns():
+    r = reflex_only(np.random.default_rng(0))
+    assert r.learning is False and r.name == "reflex"
+    for _ in range(50):
+        r.act(wall_ahead(0.0), Events(collision=True, collision_bearing=0.0, blocked=True))
+    assert not r.weights.any()
+
+
+def test_frozen_means_frozen(learned):
+    t, _ = learned
+    f = t.frozen(rng=np.random.default_rng(1))
+    before = f.weights.copy()
+    for b in (-60.0, 0.0, 60.0):
+        for _ in range(20):
+            f.act(wall_ahead(0.0), Events(collision=True, collision_bearing=b, blocked=True))
+        f.act(obs(colour=1.0), Events(captures=(Capture(0, b),)))
+    np.testing.assert_array_equal(f.weights, before)
+    assert f.steps_learned == t.steps_learned
+
+
+def test_conditioning_grows_aversive_weights_and_turns_earlier():
+    t = Inasy(rng=np.random.default_rng(0))
+
+    def first_turn_distance(inasy):
+        """Approach a frontal wall; the reading at which aversion first turns the robot."""
+        inasy.reset()
+        for d in np.linspace(1.0, 0.0, 41):
+            inasy.act(wall_ahead(d), NO_EVENTS)
+            if inasy.activity[0].any():
+                return d
+        return 0.0
+
+    assert first_turn_distance(t.frozen(rng=np.random.default_rng(1))) == 0.0  # no aversion without learning
+    for _ in range(20):  # twenty collisions with the wall ahead, each held for a few blocked steps
+        t.reset()
+        t.act(wall_ahead(0.0), Events(collision=True, collision_bearing=0.0, blocked=True))
+        for _ in range(3):
+            t.act(wall_ahead(0.0), Events(blocked=True))
+    w = t.aversive_weights
+    assert w[8, 7:10].min() > 0.05             # proximity-on-blue -> aversion grew where it hit
+    assert np.abs(w[:, :3]).max() == 0.0       # and nowhere the CS was absent
+    assert np.abs(t.appetitive_weights).max() == 0.0
+    assert first_turn_distance(t.frozen(rng=np.random.default_rng(1))) > 0.15  # it now turns before contact
+
+
+def test_appetitive_conditioning_by_capture():
+    t = Inasy(rng=np.random.default_rng(0))
+    yellow = obs()
+    yellow.colour[8] = 1.0
+    for _ in range(4):
+        t.act(yellow, NO_EVENTS)                                           # sees the target ahead ...
+        t.act(obs(), Events(captures=(Capture(0, 0.0),)))                  # ... captures it (it vanishes)
+    assert t.appetitive_weights[8, 8] > 0.2
+
+
+def test_learning_reduces_collisions(learned):
+    _, curve = learned
+    c = curve.collisions
+    assert c.sum() == curve.result.collisions
+    assert c[-4:].sum() < c[:4].sum()
+
+
+def test_determinism_by_seed(e1):
+    def run(seed):
+        sim_rng, ctrl_rng = run_generators(seed)
+        t = Inasy(rng=ctrl_rng)
+        learn(e1, t, 3000, sim_rng)
+        sim_rng, ctrl_rng = run_generators(seed + 1)
+        r = run_episode(e1, t.frozen(rng=ctrl_rng), 1000, sim_rng, record=True)
+        return t.weights.copy(), r.poses, r.turns
+
+    w1, p1, t1 = run(5)
+    w2, p2, t2 = run(5)
+    np.testing.assert_array_equal(w1, w2)
+    np.testing.assert_array_equal(p1, p2)
+    np.testing.assert_array_equal(t1, t2)
+
+
+def test_save_load_round_trip_gives_identical_actions(learned, e1, tmp_path):
+    t, _ = learned
+    path = save_teacher(t, tmp_path / "t.npz", seed=11, world_name="E1", steps_learned=t.steps_learned)
+    loaded = load_teacher(path, rng=np.random.default_rng(3))
+    assert loaded.learning is False and loaded.steps_learned == t.steps_learned
+    assert loaded.params == t.params and loaded.meta["world"] == "E1" and loaded.meta["seed"] == 11
+    np.testing.assert_array_equal(loaded.weights, t.weights)
+    a = run_episode(e1, t.frozen(rng=np.random.default_rng(3)), 500, np.random.default_rng(4), record=True)
+    b = run_episode(e1, loaded, 500, np.random.default_rng(4), record=True)
+    np.testing.assert_array_equal(a.turns, b.turns)
+    with np.load(path, allow_pickle=False) as data:
+        assert set(data.files) == {"weights", "meta"}
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "foreign", "missing", "pickle", "shape"])
+def test_bad_teacher_files_give_one_line_errors(learned, tmp_path, damage):
+    t, _ = learned
+    path = tmp_path / "t.npz"
+    save_teacher(t, path, seed=1, world_name="E1")
+    if damage == "truncate":
+        path.write_bytes(path.read_bytes()[:200])
+    elif damage == "garbage":
+        path.write_bytes(b"not a zip file at all")
+    elif damage == "foreign":
+        np.savez(path, meta=np.array('{"format": "something-else"}'), weights=t.weights)
+    elif damage == "missing":
+        path = tmp_path / "nope.npz"
+    elif damage == "pickle":
+        np.savez(path, meta=np.array([{"a": 1}], dtype=object))
+    elif damage == "shape":
+        np.savez(path, meta=np.array('{"format": "recna-teacher", "format_version": 1, "params": {}}'),
+                 weights=np.zeros((2, 3, 3)))
+    with pytest.raises(TeacherFileError) as err:
+        load_teacher(path, rng=np.random.default_rng(0))
+    msg = str(err.value)
+    assert "\n" not in msg and str(path) in msg
+
+
+def test_params_are_frozen_and_validated():
+    p = InasyParams()
+    with pytest.raises(Exception):
+        p.theta = 1.0
+    with pytest.raises(ValueError):
+        InasyParams(trace_ap=1.5)
+    with pytest.raises(ValueError):
+        InasyParams.from_dict({"thetta": 0.5})
+    zero_drift = Inasy(InasyParams(drift_std_deg=0.0), rng=np.random.default_rng(0))
+    assert all(zero_drift.act(obs(), NO_EVENTS) == 0.0 for _ in range(10))

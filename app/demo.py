@@ -134,6 +134,8 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
     result = run_episode(sim, teacher, steps, rng, watchers=(watch,), progress=on_progress,
                          progress_every=math.gcd(chunk, 1000), should_stop=should_stop)
     write(result.steps, True)
+    if progress is not None and result.steps % math.gcd(chunk, 1000):
+        progress(result.steps)
     return out_path
 
 

@@ -118,8 +118,7 @@ class ESN:
         self._x = self._z[:n]
         self._u = self._z[n:n + d]
         self._pre = np.zeros(n, dtype=dtype)
-        self._readout_matrix: np.ndarray | None = None
-        self._y: np.ndarray | None = None
+        self._readout: tuple[np.ndarray, np.ndarray, bool] | None = None  # (matrix over z, y buffer, scalar)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -177,9 +176,10 @@ class ESN:
             otherwise a preallocated array of shape (O,) that the next call overwrites (copy it
             to keep it). Nothing is allocated per call apart from that float.
         """
-        readout = self._readout_matrix
+        readout = self._readout  # read once: fit() in another thread swaps the whole tuple
         if readout is None:
             raise RuntimeError("step() needs a trained readout: call fit() or load a model first")
+        readout_matrix, y, scalar_output = readout
         if getattr(u, "shape", None) != self._u.shape:
             u = np.asarray(u)
             if u.shape != self._u.shape:
@@ -194,8 +194,8 @@ class ESN:
             pre *= self._leak
             self._x *= self._one_minus_leak
             self._x += pre
-        np.matmul(readout, self._z, out=self._y)
-        return float(self._y[0]) if self._scalar_output else self._y
+        np.matmul(readout_matrix, self._z, out=y)
+        return float(y[0]) if scalar_output else y
 
     # ------------------------------------------------------------------ batch runs
     def run(self, U: np.ndarray, *, units: Sequence[int] | slice | None = None,
@@ -206,8 +206,8 @@ class ESN:
         """
         U = self._check_inputs(U)
         columns = slice(None) if units is None else units
-        first = np.zeros((0, self.size), dtype=self.dtype)[:, columns]
-        states = np.empty((U.shape[0], first.shape[1]), dtype=self.dtype)
+        width = np.arange(self.size)[columns].size
+        states = np.empty((U.shape[0], width), dtype=self.dtype)
         for start, block in self._harvest(U, chunk_steps=chunk_steps):
             states[start:start + block.shape[0]] = block[:, columns]
         return states
@@ -217,17 +217,18 @@ class ESN:
 
         Returns shape (T,) if the readout was fitted on 1-D targets, else (T, O); simulation dtype.
         """
-        if self._readout_matrix is None:
+        if self._readout is None:
             raise RuntimeError("predict() needs a trained readout: call fit() or load a model first")
         U = self._check_inputs(U)
-        W_out_t = np.ascontiguousarray(self._readout_matrix[:, :self.size].T)
-        b_out = self._readout_matrix[:, -1]
-        Y = np.empty((U.shape[0], self.output_dim), dtype=self.dtype)
+        readout_matrix, _, scalar_output = self._readout
+        W_out_t = np.ascontiguousarray(readout_matrix[:, :self.size].T)
+        b_out = readout_matrix[:, -1]
+        Y = np.empty((U.shape[0], readout_matrix.shape[0]), dtype=self.dtype)
         for start, block in self._harvest(U, chunk_steps=chunk_steps):
             out = Y[start:start + block.shape[0]]
             np.matmul(block, W_out_t, out=out)
             out += b_out
-        return Y[:, 0] if self._scalar_output else Y
+        return Y[:, 0] if scalar_output else Y
 
     # ------------------------------------------------------------------ training
     def fit(self, inputs: np.ndarray | Sequence[tuple[np.ndarray, np.ndarray]],
@@ -276,9 +277,7 @@ class ESN:
         if progress is not None:
             progress(0.0)
         for U, Y in sequences:
-            digest.update(f"{U.shape[0]},{U.shape[1]},{Y.shape[1]};".encode())
-            digest.update(np.ascontiguousarray(U, dtype="<f8").tobytes())
-            digest.update(np.ascontiguousarray(Y, dtype="<f8").tobytes())
+            _update_digest(digest, U, Y)
             for start, block in self._harvest(U, chunk_steps=chunk_steps, noise_rng=noise_rng,
                                               noise_std=math.sqrt(state_noise)):
                 stop = start + block.shape[0]
@@ -308,9 +307,9 @@ class ESN:
         readout = np.zeros((self.W_out.shape[0], self._z.shape[0]))
         readout[:, :self.size] = self.W_out
         readout[:, -1] = self.b_out
-        self._readout_matrix = readout.astype(self.dtype)
-        self._y = np.zeros(self.W_out.shape[0], dtype=self.dtype)
         self._scalar_output = bool(scalar_output) and self.W_out.shape[0] == 1
+        self._readout = (readout.astype(self.dtype), np.zeros(self.W_out.shape[0], dtype=self.dtype),
+                         self._scalar_output)
 
     # ------------------------------------------------------------------ the harvest loop
     def _harvest(self, U: np.ndarray, *, chunk_steps: int, noise_rng: np.random.Generator | None = None,
@@ -370,7 +369,7 @@ class ESN:
         if U.dtype.kind not in "fiub":
             raise ValueError(f"{what} must hold numbers, got dtype {U.dtype}")
         U = np.ascontiguousarray(U, dtype=self.dtype)
-        if not np.all(np.isfinite(U)):
+        if not _all_finite(U):
             raise ValueError(f"{what} contains NaN or infinite values")
         return U
 
@@ -397,10 +396,10 @@ class ESN:
                 raise ValueError(f"Y{label} must have shape ({U.shape[0]},) or ({U.shape[0]}, O) "
                                  f"to match U, got {Y.shape}")
             scalar_kinds.add(Y.ndim == 1)
-            Y = np.asarray(Y, dtype=np.float64).reshape(U.shape[0], -1)
+            Y = Y.reshape(U.shape[0], -1)  # a view: converted to float64 a chunk at a time
             if Y.shape[1] < 1:
                 raise ValueError(f"Y{label} has no output columns")
-            if not np.all(np.isfinite(Y)):
+            if not _all_finite(Y):
                 raise ValueError(f"Y{label} contains NaN or infinite values")
             if U.shape[0] <= washout:
                 raise ValueError(f"sequence{label} has {U.shape[0]} steps, not more than the washout {washout}")
@@ -441,6 +440,22 @@ class ESN:
         nmse_value = esn.training.get("training_nmse")
         esn.training_nmse = float(nmse_value) if isinstance(nmse_value, (int, float)) else None
         return esn
+
+
+def _update_digest(digest, U: np.ndarray, Y: np.ndarray, rows: int = 16384) -> None:
+    """Add one sequence to the training-data checksum: the header "T,D,O;", then the bytes of U
+    and of Y (T, O) as little-endian float64 in C order (fed a block of rows at a time)."""
+    digest.update(f"{U.shape[0]},{U.shape[1]},{Y.shape[1]};".encode())
+    for array in (U, Y):
+        for start in range(0, array.shape[0], rows):
+            digest.update(np.ascontiguousarray(array[start:start + rows], dtype="<f8").data)
+
+
+def _all_finite(array: np.ndarray, rows: int = 16384) -> bool:
+    """np.isfinite(array).all(), a block of rows at a time (no temporary as large as the array)."""
+    if array.dtype.kind in "iub":
+        return True
+    return all(np.isfinite(array[start:start + rows]).all() for start in range(0, array.shape[0], rows))
 
 
 def ensemble(config: ESNConfig, n: int, *, seed: int | None) -> list[ESN]:

@@ -334,3 +334,35 @@ def test_bad_shapes_give_clear_errors():
     with pytest.raises(ValueError, match=r"U must have shape \(T, 5\)"):
         esn.predict(U[0])
     assert isinstance(esn.step(list(U[0])), float)  # any array-like of the right shape
+
+
+# --------------------------------------------------------------------------- memory and checksum
+def test_fit_memory_does_not_grow_with_the_number_of_steps():
+    import tracemalloc
+
+    rng = np.random.default_rng(0)
+    U = rng.random((40_000, 8)).astype(np.float32)
+    Y = U[:, 0].astype(np.float32)
+    peaks = []
+    for steps in (5_000, 40_000):
+        esn = ESN(input_dim=8, size=50, seed=0)
+        tracemalloc.start()
+        base = tracemalloc.get_traced_memory()[0]
+        esn.fit(U[:steps], Y[:steps], washout=10, chunk_steps=1024)
+        peaks.append(tracemalloc.get_traced_memory()[1] - base)
+        tracemalloc.stop()
+    assert peaks[1] < 1.1 * peaks[0] + 50_000
+
+
+def test_training_checksum_does_not_depend_on_chunking():
+    import hashlib
+
+    U, Y = toy_task(3000)
+    esn = ESN(input_dim=5, size=10, seed=0)
+    esn.fit(U, Y, chunk_steps=100)
+    small_chunks = esn.training["training_data_sha256"]
+    esn.fit(U, Y)
+    expected = hashlib.sha256(b"3000,5,1;")
+    expected.update(U.astype("<f8").tobytes())
+    expected.update(Y.astype("<f8").tobytes())
+    assert small_chunks == esn.training["training_data_sha256"] == expected.hexdigest()

@@ -1,0 +1,133 @@
+"""The headless lab core: the loop, commands, the controller swap, jobs, the lab folder."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from app.lab.core import INASY, REFLEX, FitSpec, LabCore, LabError
+from app.lab.store import LabStore
+from tests.lab_helpers import lab_threads, wait_for
+from worlds import WorldError
+from worlds.load import BUILTIN_DIR
+
+SMALL = FitSpec(preset="custom", size=40, pools=((1.0, 1.0),), ridge=1e-4, washout=20, seed=1)
+
+
+@pytest.fixture
+def core(tmp_path):
+    lab = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
+    yield lab
+    lab.stop()
+
+
+def test_the_robot_moves_and_the_snapshot_is_consistent(core):
+    wait_for(lambda: core.total > 500, what="steps")
+    snap = core.snapshot()
+    assert snap.driver == INASY and snap.playing
+    assert snap.ray_length.shape == (17,) and (snap.ray_length >= 0).all()
+    assert snap.ray_length.max() <= core.params.sensor_range + 1e-9
+    assert len(snap.trail) == min(snap.total, core.trail_steps)
+    assert snap.plot_t.shape == snap.plot_turn.shape == snap.plot_appear.shape
+    assert snap.plot_units.shape[0] == 7
+
+
+def test_pause_step_reset(core):
+    core.pause().result(5)
+    total = core.total
+    assert core.step(5).result(5) == total + 5
+    core.reset_robot().result(5)
+    snap = core.snapshot()
+    assert snap.t == 0 and snap.collisions == 0 and len(snap.trail) == 0
+    assert snap.pose == core.sim.initial_state().pose
+
+
+def test_unknown_driver_and_bad_speed_are_refused(core):
+    with pytest.raises(LabError, match="no controller"):
+        core.drive_with("nobody")
+    with pytest.raises(LabError):
+        core.set_speed(0)
+
+
+def test_learning_live_builds_a_curve(core):
+    core.start_learning(from_scratch=True).result(5)
+    wait_for(lambda: len(core.snapshot().curve) >= 2, what="two learning windows")
+    snap = core.snapshot()
+    assert snap.learning and snap.driver == INASY and snap.steps_learned >= 2000
+    core.stop_learning().result(5)
+    learned = core.steps_learned
+    assert not core.snapshot().learning and core.steps_learned == learned
+
+
+def test_record_fit_drive_and_reload(tmp_path):
+    data = tmp_path / "lab"
+    core = LabCore("E1", seed=0, data=data, speed=math.inf).start()
+    try:
+        job = core.record(400)
+        assert job.wait(30) and job.status == "done", job.message
+        (rec,) = core.recordings.values()
+        assert rec.steps == 400 and rec.world == "E1" and rec.path.exists()
+        fit = core.fit(rec.name, SMALL)
+        assert fit.wait(60) and fit.status == "done", fit.message
+        (name,) = core.models
+        assert 0 <= core.models[name].esn.training_nmse < 2
+        core.drive_with(name).result(5)
+        t0 = core.total
+        wait_for(lambda: core.total > t0 + 300, what="RECNA steps")
+        snap = core.snapshot()
+        assert snap.driver == name
+        assert np.isfinite(snap.plot_shadow[-50:]).all()        # INASY would ... is shown
+        assert np.abs(snap.plot_units[:, -50:]).sum() > 0          # reservoir units move
+        core.drive_with(REFLEX).result(5)
+        assert core.snapshot().driver == REFLEX
+        path = core.save_teacher("my teacher")
+        assert path.exists()
+    finally:
+        core.stop()
+    again = LabCore("E1", seed=0, data=data, playing=False)
+    assert set(again.recordings) == {rec.name} and set(again.models) == {name}
+    assert "my-teacher" in again.teacher_names()
+    again.start()
+    try:
+        again.load_teacher("my-teacher").result(5)
+    finally:
+        again.stop()
+
+
+def test_world_uploads(core, tmp_path):
+    world_before = core.sim.world
+    with pytest.raises(WorldError, match="malformed JSON"):
+        core.add_world_bytes(b"{not json", "broken.json")
+    with pytest.raises(WorldError, match="2 MB"):
+        core.add_world_bytes(b" " * (2 * 1024 * 1024 + 1), "huge.json")
+    doc = json.loads((BUILTIN_DIR / "E2.json").read_text())
+    doc["entities"][0]["kind"] = "wal"
+    with pytest.raises(WorldError, match="entities"):
+        core.add_world_bytes(json.dumps(doc).encode(), "typo.json")
+    assert core.sim.world is world_before
+    key = core.add_world_bytes((BUILTIN_DIR / "E3.json").read_bytes(), "my world.json")
+    assert key in core.worlds
+    core.set_world(key).result(5)
+    assert core.snapshot().world.name == "E3"
+    assert (core.store.folder("worlds") / "my-world.json").exists()
+
+
+def test_stop_leaves_no_thread(tmp_path):
+    core = LabCore("E2", seed=3, data=LabStore(tmp_path / "lab"), speed=30.0).start()
+    core.record(5000)
+    wait_for(lambda: core.total > 3, what="a few steps")
+    core.stop()
+    assert lab_threads() == []
+
+
+def test_headless_command(tmp_path, capsys):
+    from app.cli import main
+
+    assert main(["lab", "--headless", "--steps", "3000", "--data", str(tmp_path / "lab"), "--world", "E3"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["steps"] == 3000 and summary["world"] == "E3" and summary["headless"]
+    assert main(["lab", "--headless"]) == 2
+    assert lab_threads() == []

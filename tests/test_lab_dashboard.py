@@ -1,0 +1,96 @@
+"""The dashboard in-process: a real ViserServer on a free port, callbacks triggered from Python."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+viser = pytest.importorskip("viser")
+
+from app.lab.core import INASY, REFLEX, LabCore  # noqa: E402
+from app.lab.dashboard import Dashboard, camera_for  # noqa: E402
+from tests.lab_helpers import lab_threads, wait_for  # noqa: E402
+
+
+@pytest.fixture
+def lab(tmp_path):
+    core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
+    server = viser.ViserServer(port=0, verbose=False)
+    dash = Dashboard(core, server)
+    yield core, dash
+    dash.stop()
+    core.stop()
+    server.stop()
+
+
+def test_frames_draw_the_world_and_stay_cheap(lab):
+    core, dash = lab
+    wait_for(lambda: core.total > 2000, what="steps")
+    times = []
+    for _ in range(40):
+        t0 = time.perf_counter()
+        dash.frame()
+        times.append(time.perf_counter() - t0)
+    assert np.median(times) < 0.01
+    # the trail is kept in frozen chunks plus a live tail, bounded by the trail length
+    assert 1 <= len(dash._frozen) <= core.trail_steps // 256 + 2
+    assert dash._rays.points.shape == (17, 2, 3)
+
+
+def test_buttons_drive_the_lab(lab):
+    core, dash = lab
+    dash._learn.value = True
+    wait_for(lambda: core.learning, what="learning on")
+    dash._stop_learn.value = True
+    wait_for(lambda: not core.learning, what="learning off")
+    dash._rec_steps.value = 300
+    dash._record.value = True
+    wait_for(lambda: core.recordings, what="a recording")
+    dash.frame()
+    assert dash._train_on.value in core.recordings
+    dash._preset.value = "custom"
+    dash._size.value = 30
+    dash._ridge.value = 1e-4
+    dash._fit.value = True
+    wait_for(lambda: core.models, timeout=60, what="a fitted readout")
+    dash.frame()
+    assert dash._readout.value in core.models
+    dash._drive_recna.value = True
+    wait_for(lambda: core.driver_name in core.models, what="RECNA driving")
+    wait_for(lambda: "NMSE" in dash._fit_md.content or dash.frame(), what="NMSE shown")
+    dash._drive_reflex.value = True
+    wait_for(lambda: core.driver_name == REFLEX, what="reflex driving")
+    dash._drive_inasy.value = True
+    wait_for(lambda: core.driver_name == INASY, what="INASY driving")
+    dash._play.value = True
+    wait_for(lambda: not core.playing, what="paused")
+
+
+def test_a_refused_command_does_not_raise(lab):
+    core, dash = lab
+    dash._drive_recna.value = True          # no readout yet: a notification, not an exception
+    dash._world_pick.value = "E4"
+    dash._switch.value = True
+    wait_for(lambda: core.sim.world.name == "E4", what="world switch")
+    dash.frame()
+    assert dash._world_version == core.world_version
+
+
+def test_camera_frames_the_arena():
+    position, look_at, fov = camera_for((0, 0, 1600, 500), 1000, 900)
+    half_h = position[2] * math.tan(fov / 2)
+    assert half_h * 2 * 1000 / 900 >= 1600 and abs(look_at[0] - 800) < 1
+
+
+def test_shutdown_leaves_no_thread(tmp_path):
+    core = LabCore("E1", data=tmp_path / "lab").start()
+    server = viser.ViserServer(port=0, verbose=False)
+    dash = Dashboard(core, server).start()
+    time.sleep(0.2)
+    dash.stop()
+    core.stop()
+    server.stop()
+    assert lab_threads() == []

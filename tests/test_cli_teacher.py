@@ -1,0 +1,107 @@
+"""``recna teach``, ``record`` and ``eval`` end to end through app.cli.main."""
+
+import json
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from app.controllers import LOADERS, ControllerFileError, load_controller
+from app.demo import load_demo
+from teacher import load_teacher
+
+
+def last_json(capsys):
+    out = capsys.readouterr().out.strip().splitlines()
+    return json.loads(out[-1])
+
+
+@pytest.fixture(scope="module")
+def teacher_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("t") / "t.npz"
+    assert main(["teach", "--world", "E1", "--steps", "3000", "--seed", "1", "--out", str(path), "--json"]) == 0
+    return path
+
+
+def test_teach_json_and_from(teacher_file, tmp_path, capsys):
+    capsys.readouterr()
+    out = tmp_path / "t2.npz"
+    assert main(["teach", "--world", "E1", "--steps", "2000", "--seed", "2", "--out", str(out),
+                 "--from", str(teacher_file), "--json"]) == 0
+    s = last_json(capsys)
+    assert s["steps"] == 2000 and s["steps_learned_before"] == 3000 and s["steps_learned"] == 5000
+    assert len(s["collisions_per_window"]) == 2 and s["collisions"] == sum(s["collisions_per_window"])
+    t = load_teacher(out, rng=np.random.default_rng(0))
+    assert t.steps_learned == 5000 and [h["steps"] for h in t.meta["history"]] == [3000, 2000]
+
+
+def test_teach_human_output(tmp_path, capsys):
+    assert main(["teach", "--world", "E1", "--steps", "1000", "--seed", "0", "--out", str(tmp_path / "t.npz")]) == 0
+    out = capsys.readouterr().out
+    assert "collisions/1k" in out and "teacher learned 1,000 steps in E1" in out
+
+
+def test_eval_teacher_and_reflex_with_trajectory(teacher_file, tmp_path, capsys):
+    traj = tmp_path / "traj.npz"
+    assert main(["eval", "--world", "E1", "--controller", str(teacher_file), "--steps", "1500", "--seed", "3",
+                 "--trajectory", str(traj), "--json"]) == 0
+    s = last_json(capsys)
+    for key in ("steps", "collisions", "captures", "coverage", "seconds", "steps_per_second"):
+        assert key in s
+    assert s["steps"] == 1500 and 0 < s["coverage"] <= 1
+    with np.load(traj, allow_pickle=False) as data:
+        assert data["pose"].shape == (1500, 3) and data["turn"].shape == (1500,)
+    assert main(["eval", "--world", "E4", "--controller", "reflex", "--steps", "1000", "--seed", "3", "--json"]) == 0
+    assert last_json(capsys)["controller"] == "reflex"
+
+
+def test_record_end_to_end(teacher_file, tmp_path, capsys):
+    out = tmp_path / "d.npz"
+    assert main(["record", "--world", "E1", "--teacher", str(teacher_file), "--steps", "1200", "--seed", "4",
+                 "--out", str(out), "--chunk", "500", "--json"]) == 0
+    s = last_json(capsys)
+    assert s["steps"] == 1200 and s["complete"] is True
+    demo = load_demo(out)
+    assert demo.meta["seed"] == 4 and demo.meta["teacher_sha256"] and demo.meta["teacher_steps_learned"] == 3000
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["eval", "--world", "E1", "--controller", "reflex", "--steps", "0", "--seed", "1"], "--steps"),
+    (["eval", "--world", "E1", "--controller", "reflex", "--steps", "-5", "--seed", "1"], "--steps"),
+    (["eval", "--world", "E1", "--controller", "reflex", "--steps", "ten", "--seed", "1"], "--steps"),
+    (["eval", "--world", "E1", "--controller", "reflex", "--steps", "10", "--seed", "-1"], "--seed"),
+    (["eval", "--world", "E9", "--controller", "reflex", "--steps", "10", "--seed", "1"], "E9"),
+    (["eval", "--world", "E1", "--controller", "nope.npz", "--steps", "10", "--seed", "1"], "nope.npz"),
+    (["record", "--world", "E1", "--teacher", "nope.npz", "--steps", "10", "--seed", "1", "--out", "x.npz"], "nope.npz"),
+    (["teach", "--world", "E1", "--steps", "10", "--seed", "1", "--out", "x.npz", "--from", "nope.npz"], "nope.npz"),
+])
+def test_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        rc = main(argv)
+    except SystemExit as exc:  # argparse rejects bad numbers itself, also with status 2
+        rc = exc.code
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and needle in err
+
+
+def test_corrupt_controller_file_exits_2(tmp_path, capsys):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"PK\x03\x04 truncated")
+    assert main(["eval", "--world", "E1", "--controller", str(bad), "--steps", "10", "--seed", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "bad.npz" in err
+
+
+def test_load_controller_dispatches_on_format(teacher_file, tmp_path):
+    assert load_controller("reflex", rng=np.random.default_rng(0)).name == "reflex"
+    assert load_controller(str(teacher_file), rng=np.random.default_rng(0)).learning is False
+    other = tmp_path / "model.npz"
+    np.savez(other, meta=np.array('{"format": "recna-test-model"}'))
+    with pytest.raises(ControllerFileError, match="not a controller file"):
+        load_controller(str(other), rng=np.random.default_rng(0))
+    LOADERS["recna-test-model"] = lambda path, meta, rng: "plugged"
+    try:
+        assert load_controller(str(other), rng=np.random.default_rng(0)) == "plugged"
+    finally:
+        del LOADERS["recna-test-model"]

@@ -442,3 +442,33 @@ def test_bad_world_fixture_files_all_fail():
             load_world(path)
         assert str(info.value).startswith(f"{path}: "), str(info.value)
         assert os.path.basename(path) in str(info.value)
+
+
+# --------------------------------------------------------------------------- format documentation
+
+WORLDS_DIR = Path(__file__).resolve().parents[1] / "worlds"
+
+
+def test_schema_md_example_is_a_valid_world():
+    text = (WORLDS_DIR / "SCHEMA.md").read_text(encoding="utf-8")
+    example = text.split("```json\n", 1)[1].split("```", 1)[0]
+    world = loads_world(example, "SCHEMA.md example")
+    assert world.respawn == (50, 80)
+    assert world.counts() == {"wall": 1, "obstacle": 1, "target": 2}
+    assert "START_CLEARANCE` = 20 d.u." in text and START_CLEARANCE == 20
+
+
+def test_json_schema_matches_the_loader_keys():
+    from worlds import load as load_module
+
+    schema = json.loads((WORLDS_DIR / "world.schema.json").read_text(encoding="utf-8"))
+    assert schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+    assert set(schema["properties"]) == set(load_module._TOP_KEYS)
+    assert set(schema["required"]) == {"schema", "version", "name", "bounds", "start"}
+    assert set(schema["properties"]["start"]["properties"]) == set(load_module._START_KEYS)
+    assert set(schema["properties"]["targets"]["properties"]) == set(load_module._TARGETS_KEYS)
+    solid, tgt = schema["$defs"]["entity"]["oneOf"]
+    assert set(solid["properties"]) | set(tgt["properties"]) == set(load_module._ENTITY_KEYS)
+    assert solid["properties"]["kind"]["enum"] + [tgt["properties"]["kind"]["const"]] == ["wall", "obstacle", "target"]
+    assert schema["properties"]["schema"]["const"] == "recna-world"
+    assert schema["properties"]["version"]["const"] == 1

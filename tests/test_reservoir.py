@@ -341,10 +341,10 @@ def test_fit_memory_does_not_grow_with_the_number_of_steps():
     import tracemalloc
 
     rng = np.random.default_rng(0)
-    U = rng.random((40_000, 8)).astype(np.float32)
+    U = rng.random((60_000, 8)).astype(np.float32)
     Y = U[:, 0].astype(np.float32)
     peaks = []
-    for steps in (5_000, 40_000):
+    for steps in (20_000, 60_000):  # both above the 16,384-row check blocks
         esn = ESN(input_dim=8, size=50, seed=0)
         tracemalloc.start()
         base = tracemalloc.get_traced_memory()[0]

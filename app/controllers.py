@@ -29,9 +29,22 @@ def _load_teacher(path: Path, meta: dict, rng: np.random.Generator) -> Controlle
     return load_teacher(path, rng=rng)
 
 
+def _load_recna(path: Path, meta: dict, rng: np.random.Generator) -> Controller:
+    from app.recna import RecnaController
+    from reservoir import ESN
+
+    esn = ESN.load(path)
+    if esn.output_dim is None:
+        raise ControllerFileError(f"{path}: the reservoir model has no trained readout (fit it first)")
+    if esn.input_dim != 34:
+        raise ControllerFileError(f"{path}: a RECNA model needs 34 inputs (17 distances, 17 colours), "
+                                  f"this one has {esn.input_dim}")
+    return RecnaController(esn, name=f"RECNA ({path.name})")
+
+
 LOADERS: dict[str, ControllerLoader] = {
     TEACHER_FORMAT: _load_teacher,
-    # The RECNA reservoir model's format tag is added here by its package (see module docstring).
+    "recna-esn": _load_recna,
 }
 
 BUILTIN_SPECS = ("reflex",)

@@ -1,0 +1,185 @@
+"""The project's headline speeds, measured side by side in one run (``recna bench``).
+
+Each figure is the median over repeats of the per-step time of a loop; the reservoirpy tick,
+when reservoirpy is installed, runs the same closed loop with a reservoirpy 0.4 model in its
+fastest configuration (default sparse W, float64) so the ratio compares like with like.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from app.episode import run_generators
+from app.recna import RecnaController
+from reservoir import ESN
+from sim import NO_EVENTS, Simulator
+from teacher import Inasy
+from worlds import load_world
+
+
+def _median_per_step(loop: Callable[[int], None], steps: int, repeats: int) -> float:
+    loop(min(steps, 500))  # warm-up: numba caches, BLAS buffers
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        loop(steps)
+        times.append((time.perf_counter() - started) / steps)
+    return statistics.median(times)
+
+
+def _closed_loop(sim: Simulator, act: Callable, rng: np.random.Generator) -> Callable[[int], None]:
+    state, obs = sim.reset(rng)
+    holder = {"state": state, "obs": obs, "events": NO_EVENTS}
+
+    def loop(n: int) -> None:
+        state, obs, events = holder["state"], holder["obs"], holder["events"]
+        for _ in range(n):
+            turn = act(obs, events)
+            state, obs, events = sim.step(state, turn, rng)
+        holder.update(state=state, obs=obs, events=events)
+
+    return loop
+
+
+def _trained_esn(size: int, preset: str, demo_inputs: np.ndarray, demo_turns: np.ndarray) -> ESN:
+    esn = ESN.preset(preset, input_dim=34, seed=0, size=size)
+    esn.fit(demo_inputs, demo_turns, washout=100)
+    return esn
+
+
+def _frozen_turns(sim: Simulator, steps: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    teacher = Inasy(rng=np.random.default_rng(seed + 1), learning=False)
+    state, obs = sim.reset(rng)
+    events = NO_EVENTS
+    turns = np.empty(steps)
+    for t in range(steps):
+        turns[t] = teacher.act(obs, events)
+        state, obs, events = sim.step(state, turns[t], rng)
+    return turns
+
+
+def _reflex_demo(sim: Simulator, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    sim_rng, ctrl_rng = run_generators(seed)
+    teacher = Inasy(rng=ctrl_rng, learning=False)
+    state, obs = sim.reset(sim_rng)
+    events = NO_EVENTS
+    U = np.empty((steps, 34), dtype=np.float32)
+    Y = np.empty(steps, dtype=np.float32)
+    for t in range(steps):
+        U[t] = obs.as_input()
+        Y[t] = teacher.act(obs, events)
+        state, obs, events = sim.step(state, Y[t], sim_rng)
+    return U, Y
+
+
+def _reservoirpy_tick(sim, U, Y, size, steps, repeats, rng) -> float | None:
+    try:
+        import reservoirpy
+        from reservoirpy.nodes import Reservoir, Ridge
+    except ImportError:
+        return None
+    reservoir = Reservoir(units=size, sr=0.9, lr=1.0, input_dim=34, seed=0)
+    readout = Ridge(ridge=1e-6)
+    model = reservoir >> readout
+    model.fit(U.astype(np.float64), Y.astype(np.float64).reshape(-1, 1), warmup=100)
+    u = np.zeros(34)
+
+    def act(obs, events):
+        u[:17] = obs.distance
+        u[17:] = obs.colour
+        y = model(u)
+        return min(max(float(np.asarray(y).ravel()[0]), -15.0), 15.0)
+
+    return _median_per_step(_closed_loop(sim, act, rng), steps, repeats)
+
+
+def _replay(sim: Simulator, turns: np.ndarray, seed: int) -> Callable[[int], None]:
+    """The simulator alone, replaying recorded turns (the same trajectory as the recording)."""
+
+    def loop(n: int) -> None:
+        rng = np.random.default_rng(seed)
+        state, _ = sim.reset(rng)
+        for t in range(n):
+            state, _, _ = sim.step(state, turns[t % len(turns)], rng)
+
+    return loop
+
+
+def _teacher_run(sim: Simulator, seed: int, *, learning: bool) -> Callable[[int], None]:
+    def loop(n: int) -> None:
+        rng = np.random.default_rng(seed)
+        teacher = Inasy(rng=np.random.default_rng(seed + 1), learning=learning)
+        state, obs = sim.reset(rng)
+        events = NO_EVENTS
+        for _ in range(n):
+            state, obs, events = sim.step(state, teacher.act(obs, events), rng)
+
+    return loop
+
+
+def measure(*, steps: int = 3000, repeats: int = 7, fit_steps: int = 30_000) -> dict[str, Any]:
+    """Run every headline measurement; per-step figures in microseconds, the fit in seconds.
+
+    The simulator step is timed by replaying the turns a frozen INASY commanded (same seed, so
+    the same trajectory); the teacher's own cost is its closed-loop tick minus that replay.
+    """
+    sim = Simulator(load_world("E1"))
+    rng = np.random.default_rng(0)  # noise for the RECNA loops
+    out: dict[str, Any] = {"steps_per_repeat": steps, "repeats": repeats}
+    U, Y = _reflex_demo(sim, max(steps, 3000), seed=2)
+    turns = _frozen_turns(sim, steps, seed=3)
+    out["sim_step_us"] = 1e6 * _median_per_step(_replay(sim, turns, 3), steps, repeats)
+    out["teacher_tick_us"] = 1e6 * _median_per_step(_teacher_run(sim, 3, learning=False), steps, repeats)
+    out["teacher_step_us"] = out["teacher_tick_us"] - out["sim_step_us"]
+    out["teacher_learning_tick_us"] = 1e6 * _median_per_step(_teacher_run(sim, 3, learning=True), steps, repeats)
+
+    for size, preset in ((400, "RECNA1"), (600, "RECNA3")):
+        controller = RecnaController(_trained_esn(size, preset, U, Y))
+        out[f"recna{size}_tick_us"] = 1e6 * _median_per_step(_closed_loop(sim, controller.act, rng), steps, repeats)
+
+    reps = np.tile(U, (fit_steps // len(U) + 1, 1))[:fit_steps]
+    targets = np.tile(Y, fit_steps // len(Y) + 1)[:fit_steps]
+    fit_times = []
+    for _ in range(3):
+        esn = ESN.preset("RECNA3", input_dim=34, seed=0)
+        started = time.perf_counter()
+        esn.fit(reps, targets, washout=100)
+        fit_times.append(time.perf_counter() - started)
+    out["fit_600_30k_s"] = statistics.median(fit_times)
+
+    rpy = _reservoirpy_tick(sim, U, Y, 600, steps, repeats, rng)
+    if rpy is not None:
+        out["reservoirpy600_tick_us"] = 1e6 * rpy
+        out["speedup_vs_reservoirpy"] = out["reservoirpy600_tick_us"] / out["recna600_tick_us"]
+    return out
+
+
+GOALS = {"sim_step_us": 30.0, "teacher_step_us": 20.0, "recna600_tick_us": 40.0, "fit_600_30k_s": 1.5,
+         "speedup_vs_reservoirpy": 1.5}
+
+
+def format_report(m: dict[str, Any]) -> str:
+    def row(label, key, unit, goal_word="<="):
+        if key not in m:
+            return f"  {label:44s} (not measured: reservoirpy not installed)"
+        goal = GOALS.get(key)
+        met = "" if goal is None else (
+            f"  goal {goal_word} {goal:g}: {'met' if (m[key] >= goal if goal_word == '>=' else m[key] <= goal) else 'NOT met'}")
+        return f"  {label:44s} {m[key]:8.2f} {unit}{met}"
+
+    return "\n".join([
+        f"medians over {m['repeats']} repeats of {m['steps_per_repeat']} closed-loop steps in E1",
+        row("simulator step (sense + move + collide)", "sim_step_us", "us"),
+        row("INASY (frozen) step beyond the simulator", "teacher_step_us", "us"),
+        row("INASY tick while learning (sim + teacher)", "teacher_learning_tick_us", "us"),
+        row("RECNA tick, 400 units (sense+reservoir+move)", "recna400_tick_us", "us", "<="),
+        row("RECNA tick, 600 units", "recna600_tick_us", "us"),
+        row("reservoirpy 0.4 tick, 600 units, same loop", "reservoirpy600_tick_us", "us"),
+        row("speed-up over reservoirpy (ratio)", "speedup_vs_reservoirpy", "x", ">="),
+        row("fit: harvest + ridge, 600 units, 30k steps", "fit_600_30k_s", "s"),
+    ])

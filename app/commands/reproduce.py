@@ -1,0 +1,47 @@
+"""``recna reproduce [--quick] --out DIR``: every experiment of the paper's section 4."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+
+from app.errors import UsageError
+from app.experiments.executors import local_pool
+from app.experiments.plan import FULL, QUICK
+from app.output import emit
+
+NAME = "reproduce"
+HELP = "Run the paper's section-4 experiments from scratch; write report.md, results.json and figures."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", required=True, metavar="DIR", help="folder for report.md, results.json, figures, files")
+    parser.add_argument("--quick", action="store_true", help="fewer steps and networks, the same pipeline (about 30 s)")
+    parser.add_argument("--seed", type=int, default=None, help="root seed (default: the plan's, 2009)")
+    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+
+def run(args: argparse.Namespace) -> int:
+    plan = QUICK if args.quick else FULL
+    if args.seed is not None:
+        plan = replace(plan, seed=args.seed)
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    from app.experiments.reproduce import run_reproduce
+
+    def tell(message: str) -> None:
+        if sys.stderr.isatty() and not args.json:
+            print(f"  {message}", file=sys.stderr)
+
+    with local_pool(args.workers) as pool:
+        results = run_reproduce(args.out, plan, pool, progress=tell)
+    held = sum(c["required_held"] for c in results["claims"])
+    lines = [f"wrote {args.out}/report.md, results.json and {len(results.get('figures', []))} figures "
+             f"in {results['seconds']} s", f"claims meeting the requirement: {held}/{len(results['claims'])}"]
+    for c in results["claims"]:
+        lines.append(f"  [{'ok' if c['required_held'] else 'NO'}] {c['claim']}: {c['measured']} (required {c['required']})")
+    summary = {"out": args.out, "seconds": results["seconds"], "claims": results["claims"], "quick": args.quick}
+    emit(summary, "\n".join(lines), as_json=args.json)
+    return 0

@@ -1,0 +1,1 @@
+"""The paper's experiments (section 4) and parameter sweeps, as trials that run in workers."""

@@ -1,0 +1,49 @@
+"""How long each experiment of section 4 runs: the paper's numbers, and a quick variant."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, asdict
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Step counts and network counts of one ``recna reproduce`` run (paper values by default).
+
+    Attributes:
+        learn_e1_steps / learn_e3_steps: INASY learning from scratch in E1 / E3.
+        demo_steps: length of each recorded demonstration (paper: 30,000 in E1).
+        long_test_steps: the 100,000-step tests (E1: INASY vs RECNA1; Table 4: E3).
+        short_test_steps: the 10,000-step tests (10 networks in E1; Table 3 in E2).
+        networks: random reservoirs per configuration (paper: 10).
+        teacher_runs: INASY runs of ``short_test_steps`` in E1 for the parity claim.
+        e4_steps: the E4 run with the reappearing target.
+        seed: the root seed every other seed derives from.
+    """
+
+    learn_e1_steps: int = 30_000
+    learn_e3_steps: int = 60_000
+    demo_steps: int = 30_000
+    long_test_steps: int = 100_000
+    short_test_steps: int = 10_000
+    networks: int = 10
+    teacher_runs: int = 10
+    e4_steps: int = 30_000
+    seed: int = 2009
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+FULL = Plan()
+QUICK = Plan(learn_e1_steps=15_000, learn_e3_steps=20_000, demo_steps=8_000, long_test_steps=8_000,
+             short_test_steps=3_000, networks=2, teacher_runs=2, e4_steps=8_000)
+
+#: The paper's numbers, shown beside ours in the report.
+PAPER = {
+    "e1_collisions_100k": {"INASY": 8, "RECNA1": 0},
+    "e1_10nets_collisions_10k": 0,
+    "table3": {"RECNA1": {"e2_collisions": (6.3, 7.66), "e1_nmse": (0.7855, 0.0017)},
+               "RECNA2": {"e2_collisions": (4.7, 3.8), "e1_nmse": (0.7735, 0.0021)},
+               "RECNA3": {"e2_collisions": (3.5, 3.9), "e1_nmse": (0.7582, 0.0015)}},
+    "table4": {"INASY": {"collisions": 4, "captures": 186}, "RECNA": {"collisions": 2, "captures": 182}},
+}

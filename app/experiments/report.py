@@ -1,0 +1,92 @@
+"""``report.md``: each table beside the paper's numbers, and which claims held."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.experiments.plan import PAPER
+from worlds.fileio import atomic_write_bytes
+
+
+def _ms(d: dict[str, float], digits: int = 2) -> str:
+    return f"{d['mean']:.{digits}f} ({d['sd']:.{digits}f})"
+
+
+def render(results: dict[str, Any], figures: list[str]) -> str:
+    p = results["plan"]
+    lines = ["# RECNA: reproduction of the paper's section 4", "",
+             f"Root seed {p['seed']}; learning {p['learn_e1_steps']} steps in E1 and {p['learn_e3_steps']} in E3; "
+             f"demonstrations of {p['demo_steps']} steps; long tests {p['long_test_steps']} steps, short tests "
+             f"{p['short_test_steps']} steps; {p['networks']} random networks per configuration. "
+             f"Total time {results.get('seconds', '?')} s. A rerun with the same plan gives the same numbers.", ""]
+    lines += ["## Claims", "", "| claim | measured | required | held | goal | held |", "|---|---|---|---|---|---|"]
+    for c in results["claims"]:
+        lines.append(f"| {c['claim']} | {c['measured']} | {c['required']} | {'yes' if c['required_held'] else '**no**'} "
+                     f"| {c['goal']} | {'yes' if c['goal_held'] else 'no'} |")
+    e1 = results["e1_long"]
+    lines += ["", "## 4.2, E1: collisions in the long test", "",
+              f"| controller | collisions in {p['long_test_steps']} steps | paper (100,000 steps) | coverage | roughness (deg/step) |",
+              "|---|---|---|---|---|"]
+    for name in ("INASY", "RECNA1"):
+        run = e1[name]
+        lines.append(f"| {name} | {run['collisions']} | {PAPER['e1_collisions_100k'][name]} | {run['coverage']:.2f} | {run.get('roughness', float('nan')):.3f} |")
+    s = results["smoothness"]
+    if s.get("RECNA1_nmse_vs_teacher") is not None:
+        lines += ["", f"Along RECNA1's own trajectory the teacher would have commanded turns that RECNA1 follows with "
+                      f"NMSE {s['RECNA1_nmse_vs_teacher']:.3f}; the teacher's output there has roughness "
+                      f"{s['teacher_shadow_on_RECNA_path']:.3f} deg/step against RECNA1's {s['RECNA1']:.3f}."]
+    n = results["e1_networks"]
+    lines += ["", f"## E1: {p['networks']} random RECNA1 networks, {p['short_test_steps']} steps each", "",
+              "| controller | mean (SD) collisions | each | paper |", "|---|---|---|---|",
+              f"| RECNA1 networks | {_ms(n['RECNA1_networks'])} | {n['RECNA1_networks']['values']} | 0 for each of 10 |",
+              f"| INASY, {p['teacher_runs']} runs | {_ms(n['INASY_runs'])} | {n['INASY_runs']['values']} | - |"]
+    t3 = results["table3"]
+    lines += ["", f"## Table 3: trained in E1, tested in E2 ({p['short_test_steps']} steps, {p['networks']} networks)", "",
+              "| controller | collisions in E2, mean (SD) | paper | training NMSE in E1, mean (SD) | paper | coverage of E2 |",
+              "|---|---|---|---|---|---|"]
+    for config in ("RECNA1", "RECNA2", "RECNA3"):
+        row = t3[config]
+        pc, pn = PAPER["table3"][config]["e2_collisions"], PAPER["table3"][config]["e1_nmse"]
+        lines.append(f"| {config} | {_ms(row['e2_collisions'])} | {pc[0]} ({pc[1]}) | {_ms(row['e1_nmse'], 4)} | "
+                     f"{pn[0]} ({pn[1]}) | {row['e2_coverage']['mean']:.2f} |")
+    lines.append(f"| INASY (E1 teacher) | {_ms(t3['INASY']['e2_collisions'])} | - | - | - | - |")
+    t4 = results["table4"]
+    lines += ["", f"## Table 4: E3, {p['long_test_steps']} steps", "",
+              "| controller | collisions | paper | captures | paper |", "|---|---|---|---|---|"]
+    for name in ("INASY", "RECNA"):
+        lines.append(f"| {name} | {t4[name]['collisions']} | {PAPER['table4'][name]['collisions']} | "
+                     f"{t4[name]['captures']} | {PAPER['table4'][name]['captures']} |")
+    e4 = results["e4"]
+    lines += ["", f"## E4: the reappearing target ({p['e4_steps']} steps; controllers from E3)", "",
+              "| controller | captures | reappearances | mean steps from reappearance to capture | collisions |",
+              "|---|---|---|---|---|"]
+    for name in ("RECNA", "INASY"):
+        row = e4[name]
+        mean = "-" if row["mean_steps_to_capture"] is None else f"{row['mean_steps_to_capture']:.0f}"
+        lines.append(f"| {name} | {row['captures']} | {row['reappearances']} | {mean} | {row['collisions']} |")
+    lines += ["", f"Reservoir units plotted in Fig. 6: {e4['units']}.", ""]
+    prep = results["prepare"]
+    lines += ["## Teachers and demonstrations", "", "| world | learning steps | learning s | demo steps | demo collisions | demo captures |",
+              "|---|---|---|---|---|---|"]
+    for w, row in prep.items():
+        lines.append(f"| {w} | {row['learn_steps']} | {row['learn_seconds']:.1f} | {row['demo_steps']} | "
+                     f"{row['demo_collisions']} | {row['demo_captures']} |")
+    if figures:
+        lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figures]
+    else:
+        lines += ["", "Figures were not drawn: install the `plots` extra (matplotlib)."]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(out: Path, results: dict[str, Any], traces: dict[str, np.ndarray]) -> None:
+    try:
+        from app.experiments.figures import draw_all
+    except ImportError:
+        figures: list[str] = []
+    else:
+        figures = draw_all(out, traces)
+    results["figures"] = figures
+    atomic_write_bytes(out / "report.md", render(results, figures).encode())

@@ -1,0 +1,219 @@
+"""``recna reproduce``: every experiment of the paper's section 4, from scratch.
+
+Stage 1 (two trials in parallel): INASY learns in E1 and in E3; each frozen teacher records a
+demonstration. Stage 2 (all trials in parallel): the tests of section 4.2 (E1, E2) and 4.3
+(E3, E4) for INASY and RECNA networks fitted on those demonstrations. Then the tables, the
+figures and the report are written. Every seed derives from ``Plan.seed``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import Executor, Future, as_completed
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from app.experiments.plan import Plan
+from app.experiments.prepare import teach_and_record
+from app.experiments.trials import fit_and_test, test_controller
+from worlds.fileio import atomic_savez, atomic_write_bytes
+
+CONFIGS = ("RECNA1", "RECNA2", "RECNA3")
+
+
+def _seeds(plan: Plan) -> dict[str, int]:
+    base = plan.seed
+    return {"learn_E1": base + 1, "learn_E3": base + 3, "test": base + 100, "nets": base}
+
+
+def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
+                  progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = _seeds(plan)
+    started = time.perf_counter()
+    tell = progress or (lambda _msg: None)
+
+    prep_futures = {w: executor.submit(teach_and_record, w, learn_steps=getattr(plan, f"learn_{w.lower()}_steps"),
+                                       demo_steps=plan.demo_steps, seed=seeds[f"learn_{w}"], out_dir=str(out))
+                    for w in ("E1", "E3")}
+    prep = {}
+    for w, fut in prep_futures.items():
+        prep[w] = fut.result()
+        tell(f"INASY learned in {w} and recorded its demonstration")
+    t1, d1 = prep["E1"]["teacher"], prep["E1"]["demo"]
+    t3, d3 = prep["E3"]["teacher"], prep["E3"]["demo"]
+    test_seed = seeds["test"]
+    short, long_ = plan.short_test_steps, plan.long_test_steps
+
+    jobs: dict[str, Future] = {}
+    jobs["inasy_e1_long"] = executor.submit(test_controller, "E1", t1, steps=long_, seed=test_seed, record=True)
+    jobs["recna1_e1_long"] = executor.submit(
+        fit_and_test, d1, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
+        tests=[{"world": "E1", "steps": long_, "seed": test_seed, "record": True, "teacher": t1}])
+    for k in range(plan.teacher_runs):
+        jobs[f"inasy_e1_short_{k}"] = executor.submit(test_controller, "E1", t1, steps=short, seed=test_seed + 1 + k)
+        jobs[f"inasy_e2_short_{k}"] = executor.submit(test_controller, "E2", t1, steps=short, seed=test_seed + 1 + k)
+    for config in CONFIGS:
+        for k in range(plan.networks):
+            tests = [{"world": "E2", "steps": short, "seed": test_seed + 1 + k, "record": k == 0}]
+            if config == "RECNA1":
+                tests.append({"world": "E1", "steps": short, "seed": test_seed + 1 + k})
+            jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, {"config": config},
+                                                       seed=seeds["nets"], index=k, tests=tests)
+    jobs["inasy_e3_long"] = executor.submit(test_controller, "E3", t3, steps=long_, seed=test_seed, record=True)
+    jobs["recna_e3"] = executor.submit(
+        fit_and_test, d3, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
+        tests=[{"world": "E3", "steps": long_, "seed": test_seed, "record": True, "teacher": t3},
+               {"world": "E4", "steps": plan.e4_steps, "seed": test_seed, "record": True, "probe_units": 7}])
+    jobs["inasy_e4"] = executor.submit(test_controller, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
+
+    names = {fut: name for name, fut in jobs.items()}
+    done: dict[str, Any] = {}
+    for fut in as_completed(names):
+        done[names[fut]] = fut.result()
+        tell(f"{names[fut]} done ({len(done)}/{len(jobs)})")
+
+    results, traces = summarise(plan, prep, done)
+    results["seconds"] = round(time.perf_counter() - started, 1)
+    atomic_savez(out / "traces.npz", **traces)
+    from app.experiments.report import write_report
+
+    write_report(out, results, traces)
+    atomic_write_bytes(out / "results.json", (json.dumps(results, indent=2, default=_jsonable) + "\n").encode())
+    return results
+
+
+def _jsonable(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(type(obj).__name__)
+
+
+def _strip(result: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in result.items() if not isinstance(v, np.ndarray)}
+
+
+def _mean_sd(values) -> dict[str, float]:
+    arr = np.asarray(values, dtype=float)
+    return {"mean": float(arr.mean()), "sd": float(arr.std(ddof=1)) if arr.size > 1 else 0.0,
+            "values": arr.tolist()}
+
+
+def reappearance_delays(respawn_steps: list[int], capture_steps: list[int], steps: int) -> dict[str, Any]:
+    """Steps from each reappearance of the target to its next capture (E4)."""
+    delays, missed = [], 0
+    for r in respawn_steps:
+        later = [c for c in capture_steps if c > r]
+        if later:
+            delays.append(later[0] - r)
+        else:
+            missed += 1
+    return {"reappearances": len(respawn_steps), "captured_after": len(delays), "not_yet_captured": missed,
+            "mean_steps_to_capture": float(np.mean(delays)) if delays else None, "delays": delays}
+
+
+def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    traces: dict[str, np.ndarray] = {}
+    r: dict[str, Any] = {"plan": plan.to_dict(), "prepare": prep}
+
+    inasy_long = done["inasy_e1_long"]
+    recna_long = done["recna1_e1_long"]["tests"][0]
+    window = min(plan.short_test_steps, inasy_long["steps"])
+    traces["fig2_inasy_poses"] = inasy_long["poses"][:window]
+    traces["fig2_recna_poses"] = recna_long["poses"][:window]
+    traces["fig3_inasy_turns"] = inasy_long["turns"][:window]
+    traces["fig3_recna_turns"] = recna_long["turns"][:window]
+    r["e1_long"] = {"INASY": _strip(inasy_long), "RECNA1": _strip(recna_long),
+                    "RECNA1_fit": {k: v for k, v in done["recna1_e1_long"].items() if k != "tests"}}
+    r["smoothness"] = {"INASY": inasy_long.get("roughness"), "RECNA1": recna_long.get("roughness"),
+                       "RECNA1_nmse_vs_teacher": recna_long.get("nmse_vs_teacher"),
+                       "teacher_shadow_on_RECNA_path": recna_long.get("roughness_teacher_shadow")}
+
+    inasy_short = [done[f"inasy_e1_short_{k}"]["collisions"] for k in range(plan.teacher_runs)]
+    inasy_e2 = [done[f"inasy_e2_short_{k}"]["collisions"] for k in range(plan.teacher_runs)]
+    recna1_e1 = [next(t for t in done[f"RECNA1_net{k}"]["tests"] if t["world"] == "E1")["collisions"]
+                 for k in range(plan.networks)]
+    r["e1_networks"] = {"INASY_runs": _mean_sd(inasy_short), "RECNA1_networks": _mean_sd(recna1_e1)}
+
+    table3 = {}
+    for config in CONFIGS:
+        nets = [done[f"{config}_net{k}"] for k in range(plan.networks)]
+        e2 = [next(t for t in n["tests"] if t["world"] == "E2") for n in nets]
+        table3[config] = {"e2_collisions": _mean_sd([t["collisions"] for t in e2]),
+                          "e1_nmse": _mean_sd([n["nmse"] for n in nets]),
+                          "e2_coverage": _mean_sd([t["coverage"] for t in e2])}
+        if config == "RECNA1":
+            traces["fig4_recna1_e2_poses"] = e2[0]["poses"]
+    table3["INASY"] = {"e2_collisions": _mean_sd(inasy_e2)}
+    r["table3"] = table3
+
+    inasy_e3 = done["inasy_e3_long"]
+    recna_e3 = done["recna_e3"]["tests"][0]
+    recna_e4 = done["recna_e3"]["tests"][1]
+    inasy_e4 = done["inasy_e4"]
+    traces["fig5_recna_e3_poses"] = recna_e3["poses"][:plan.short_test_steps]
+    traces["fig5_inasy_e3_poses"] = inasy_e3["poses"][:plan.short_test_steps]
+    r["table4"] = {"INASY": _strip(inasy_e3), "RECNA": _strip(recna_e3),
+                   "RECNA_fit": {k: v for k, v in done["recna_e3"].items() if k != "tests"}}
+    traces["fig6_recna_e4_poses"] = recna_e4["poses"]
+    traces["fig6_recna_e4_turns"] = recna_e4["turns"]
+    traces["fig6_unit_traces"] = recna_e4["unit_traces"]
+    traces["fig6_respawn_steps"] = np.asarray(recna_e4["respawn_steps"], dtype=np.int64)
+    traces["fig6_capture_steps"] = np.asarray(recna_e4["capture_steps"], dtype=np.int64)
+    r["e4"] = {"RECNA": {**_strip(recna_e4), **reappearance_delays(recna_e4["respawn_steps"], recna_e4["capture_steps"], recna_e4["steps"])},
+               "INASY": {**_strip(inasy_e4), **reappearance_delays(inasy_e4["respawn_steps"], inasy_e4["capture_steps"], inasy_e4["steps"])},
+               "units": recna_e4["units"]}
+    r["claims"] = judge(r)
+    return r, traces
+
+
+def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each claim of the issue's table: the measured value, the requirement, the goal, held or not."""
+    claims = []
+
+    def claim(name, measured, required, goal, held_required, held_goal):
+        claims.append({"claim": name, "measured": measured, "required": required, "goal": goal,
+                       "required_held": bool(held_required), "goal_held": bool(held_goal)})
+
+    e1 = r["e1_networks"]
+    inasy_mean, recna_mean = e1["INASY_runs"]["mean"], e1["RECNA1_networks"]["mean"]
+    claim("E1: RECNA1 vs INASY collisions (mean per short test)",
+          f"RECNA1 {recna_mean:.2f} vs INASY {inasy_mean:.2f}",
+          "RECNA1 <= 1.5 x INASY", "0 for every network",
+          recna_mean <= 1.5 * inasy_mean, max(e1["RECNA1_networks"]["values"]) == 0)
+    long_ = r["e1_long"]
+    claim("E1 long test: RECNA1 collides less than INASY (paper: 0 vs 8 in 100,000 steps)",
+          f"RECNA1 {long_['RECNA1']['collisions']} vs INASY {long_['INASY']['collisions']}",
+          "RECNA1 <= 1.5 x INASY", "RECNA1 0",
+          long_["RECNA1"]["collisions"] <= 1.5 * long_["INASY"]["collisions"], long_["RECNA1"]["collisions"] == 0)
+    t3 = r["table3"]
+    req = {"RECNA1": 10, "RECNA2": 6, "RECNA3": 6}
+    goal = {"RECNA1": 6.3, "RECNA2": 4.7, "RECNA3": 3.5}
+    for config in CONFIGS:
+        m = t3[config]["e2_collisions"]["mean"]
+        claim(f"E2: {config} mean collisions per short test", f"{m:.2f}", f"<= {req[config]}",
+              f"<= {goal[config]}", m <= req[config], m <= goal[config])
+    inasy3, recna3 = r["table4"]["INASY"], r["table4"]["RECNA"]
+    cap_ratio = recna3["captures"] / inasy3["captures"] if inasy3["captures"] else 0.0
+    claim("E3: RECNA captures vs INASY", f"{recna3['captures']} vs {inasy3['captures']} ({cap_ratio:.0%})",
+          ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9)
+    claim("E3: RECNA collisions vs INASY", f"{recna3['collisions']} vs {inasy3['collisions']}",
+          "<= 2 x INASY", "<= INASY", recna3["collisions"] <= 2 * max(inasy3["collisions"], 0),
+          recna3["collisions"] <= inasy3["collisions"])
+    s = r["smoothness"]
+    if s["INASY"] is not None and s["RECNA1"] is not None:
+        claim("Smoothness: RECNA1 roughness vs INASY (deg/step)", f"{s['RECNA1']:.3f} vs {s['INASY']:.3f}",
+              "below INASY", "half of INASY", s["RECNA1"] < s["INASY"], s["RECNA1"] <= 0.5 * s["INASY"])
+    e4 = r["e4"]["RECNA"]
+    claim("E4: RECNA (trained in E3) reaches the reappearing target",
+          f"{e4['captures']} captures, {e4['reappearances']} reappearances, mean "
+          f"{'-' if e4['mean_steps_to_capture'] is None else round(e4['mean_steps_to_capture'])} steps to capture",
+          ">= 1 capture", "every reappearance captured", e4["captures"] >= 1,
+          e4["reappearances"] > 0 and e4["not_yet_captured"] == 0)
+    return claims

@@ -60,17 +60,17 @@ def test_run_selects_units():
 # --------------------------------------------------------------------------- the weights
 def test_spectral_radius_is_exact():
     for radius in (0.9, 0.5, 1.3):
-        esn = ESN(input_dim=34, size=120, spectral_radius=radius, seed=7)
+        esn = ESN(input_dim=34, size=100, spectral_radius=radius, seed=7)
         assert abs(np.max(np.abs(np.linalg.eigvals(esn.W))) - radius) < 1e-6
 
 
 def test_input_weights_values_and_proportions():
-    esn = ESN(input_dim=34, size=600, seed=0)
+    esn = ESN(input_dim=200, size=150, seed=0)
     values, counts = np.unique(esn.W_in, return_counts=True)
     np.testing.assert_array_equal(values, [-0.2, 0.0, 0.2])
-    fractions = counts / esn.W_in.size  # 20,400 draws: 3 sigma is about 0.006
+    fractions = counts / esn.W_in.size  # 30,000 draws: 3 sigma is about 0.007
     np.testing.assert_allclose(fractions, [0.1, 0.8, 0.1], atol=0.01)
-    scaled = ESN(input_dim=34, size=600, seed=0, input_scaling=0.5)
+    scaled = ESN(input_dim=200, size=150, seed=0, input_scaling=0.5)
     np.testing.assert_array_equal(scaled.W_in, 0.5 * esn.W_in)
 
 
@@ -84,18 +84,22 @@ def test_recurrent_weights_are_dense_gaussian_and_bias_zero_by_default():
 
 
 def test_pools_get_their_leak_rates_in_order():
-    esn = ESN.preset("RECNA2", input_dim=34, seed=0)
-    np.testing.assert_array_equal(esn.leak[:200], 0.1)
-    np.testing.assert_array_equal(esn.leak[200:], 1.0)
+    esn = ESN.preset("RECNA2", input_dim=34, seed=0, size=60)
+    np.testing.assert_array_equal(esn.leak[:30], 0.1)
+    np.testing.assert_array_equal(esn.leak[30:], 1.0)
+    np.testing.assert_array_equal(leak_rates(ESNConfig.preset("RECNA3", input_dim=34).pools, 600),
+                                  np.repeat([0.1, 1.0], 300))
     assert pool_sizes(((1 / 3, 0.1), (1 / 3, 0.5), (1 / 3, 1.0)), 400) == [133, 134, 133]
     assert pool_sizes(((0.25, 0.1), (0.75, 1.0)), 7) == [2, 5]
     np.testing.assert_array_equal(leak_rates(((0.25, 0.1), (0.75, 1.0)), 7), [0.1, 0.1, 1, 1, 1, 1, 1])
 
 
 def test_presets_follow_table_2():
-    assert ESN.preset("RECNA1", input_dim=34, seed=0).config.pools == ((1.0, 1.0),)
-    assert ESN.preset("RECNA1", input_dim=34, seed=0).size == 400
-    assert ESN.preset("RECNA2", input_dim=34, seed=0).size == 400
+    recna1 = ESNConfig.preset("RECNA1", input_dim=34)
+    assert recna1.size == 400 and recna1.pools == ((1.0, 1.0),) and recna1.form == "paper"
+    assert recna1.dtype == "float32" and recna1.input_weight == 0.2 and recna1.input_density == 0.2
+    recna2 = ESNConfig.preset("RECNA2", input_dim=34)
+    assert recna2.size == 400 and recna2.pools == ((0.5, 0.1), (0.5, 1.0))
     recna3 = ESNConfig.preset("RECNA3", input_dim=34)
     assert recna3.size == 600 and recna3.pools == ((0.5, 0.1), (0.5, 1.0)) and recna3.spectral_radius == 0.9
 
@@ -121,9 +125,9 @@ def test_parse_pools():
 
 # --------------------------------------------------------------------------- seeds
 def test_same_seed_same_network_different_index_different_network():
-    first = ESN.preset("RECNA1", input_dim=34, seed=5, index=2)
-    again = ESN.preset("RECNA1", input_dim=34, seed=5, index=2)
-    other = ESN.preset("RECNA1", input_dim=34, seed=5, index=3)
+    first = ESN.preset("RECNA1", input_dim=34, seed=5, index=2, size=80)
+    again = ESN.preset("RECNA1", input_dim=34, seed=5, index=2, size=80)
+    other = ESN.preset("RECNA1", input_dim=34, seed=5, index=3, size=80)
     for name in ("W", "W_in"):
         np.testing.assert_array_equal(getattr(first, name), getattr(again, name))
         assert not np.array_equal(getattr(first, name), getattr(other, name))
@@ -341,11 +345,11 @@ def test_fit_memory_does_not_grow_with_the_number_of_steps():
     import tracemalloc
 
     rng = np.random.default_rng(0)
-    U = rng.random((60_000, 8)).astype(np.float32)
+    U = rng.random((50_000, 8)).astype(np.float32)
     Y = U[:, 0].astype(np.float32)
     peaks = []
-    for steps in (20_000, 60_000):  # both above the 16,384-row check blocks
-        esn = ESN(input_dim=8, size=50, seed=0)
+    for steps in (20_000, 50_000):  # both above the 16,384-row check blocks
+        esn = ESN(input_dim=8, size=20, seed=0)
         tracemalloc.start()
         base = tracemalloc.get_traced_memory()[0]
         esn.fit(U[:steps], Y[:steps], washout=10, chunk_steps=1024)

@@ -18,7 +18,7 @@ from tests.lab_helpers import lab_threads, wait_for  # noqa: E402
 @pytest.fixture
 def lab(tmp_path):
     core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
-    server = viser.ViserServer(port=0, verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     dash = Dashboard(core, server)
     yield core, dash
     dash.stop()
@@ -87,7 +87,7 @@ def test_camera_frames_the_arena():
 
 def test_shutdown_leaves_no_thread(tmp_path):
     core = LabCore("E1", data=tmp_path / "lab").start()
-    server = viser.ViserServer(port=0, verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     dash = Dashboard(core, server).start()
     time.sleep(0.2)
     dash.stop()

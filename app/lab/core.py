@@ -43,7 +43,7 @@ PLOT_STEPS = 400           # steps shown in the live plots
 N_UNITS = 7                # reservoir units plotted (the paper's Fig. 6b)
 MARK_CAP = 400             # collision / capture marks kept
 WINDOW = 1000              # learning curve: events per this many steps
-BATCH_SECONDS = 0.004      # at full speed, steps run in batches of about this long
+BATCH_SECONDS = 0.002      # at full speed, steps run in batches of about this long
 INASY, REFLEX = "INASY", "reflex-only"
 PRESETS = ("RECNA1", "RECNA2", "RECNA3")
 
@@ -418,7 +418,7 @@ class LabCore:
         if new_events is not NO_EVENTS:
             if new_events.collision:
                 self.collisions += 1
-                self._coll_marks.append((self.state.x, self.state.y))
+                self._coll_marks.append((self.total, self.state.x, self.state.y))
                 self._marks_version += 1
                 if self._learning:
                     self._win[1] += 1
@@ -426,7 +426,7 @@ class LabCore:
                 self.captures += len(new_events.captures)
                 discs = self.sim.arena.discs
                 for c in new_events.captures:
-                    self._capt_marks.append((float(discs[c.index, 0]), float(discs[c.index, 1])))
+                    self._capt_marks.append((self.total, float(discs[c.index, 0]), float(discs[c.index, 1])))
                 self._marks_version += 1
                 if self._learning:
                     self._win[2] += len(new_events.captures)
@@ -638,7 +638,7 @@ class LabCore:
                 lambda: (self._frozen_teacher(), self.sim, self.sim.world.name, self.steps_learned)).result(10)
             path = self.store.unique_path("recordings", name or f"{world}-{steps}-{self.store.stamp()}", ".npz")
             record_demo(sim, frozen, steps, rng, path,
-                        meta_extra={"lab_seed": self.seed, "teacher_steps_learned": steps_learned},
+                        meta_extra={"seed": self.seed, "source": "recna lab"},
                         progress=lambda done: job.set_progress(done / steps), should_stop=job.should_stop)
             job.check()
             rec = self.store.recording_info(path)
@@ -725,13 +725,19 @@ class LabCore:
                 collisions=self.collisions, captures=self.captures,
                 trail_start=start, trail=self._trail[idx].copy(), trail_epoch=self._trail_epoch,
                 marks_version=self._marks_version,
-                collision_marks=np.array(self._coll_marks, dtype=float).reshape(-1, 2),
-                capture_marks=np.array(self._capt_marks, dtype=float).reshape(-1, 2),
+                collision_marks=self._marks_after(self._coll_marks, start),
+                capture_marks=self._marks_after(self._capt_marks, start),
                 plot_t=self._p_t[order].copy(), plot_turn=self._p_turn[order].copy(),
                 plot_shadow=self._p_shadow[order].copy(), plot_units=self._p_units[:, order].copy(),
                 plot_appear=self._p_appear[order].copy(), curve=curve,
                 steps_learned=self.steps_learned, drivers=self.drivers(),
                 catalogue_version=self.catalogue_version + self.jobs.version)
+
+    @staticmethod
+    def _marks_after(marks: list, start: int) -> np.ndarray:
+        """Marks (x, y) of events at global steps >= start (the trail's window)."""
+        arr = np.array(marks, dtype=float).reshape(-1, 3)
+        return arr[arr[:, 0] >= start, 1:]
 
     def summary(self) -> dict[str, Any]:
         with self._lock:

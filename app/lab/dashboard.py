@@ -226,10 +226,10 @@ class Dashboard:
                                              thickness=2.5, thickness_units="screen")
         nodes.append(self._live)
         self._coll = scene.add_point_cloud("/marks/collisions", np.zeros((1, 3), np.float32), colors=COLLISION,
-                                           point_size=14.0, point_shape="diamond", precision="float32",
+                                           point_size=9.0, point_shape="diamond", precision="float32",
                                            visible=False)
         self._capt = scene.add_point_cloud("/marks/captures", np.zeros((1, 3), np.float32), colors=CAPTURE,
-                                           point_size=16.0, point_shape="circle", precision="float32",
+                                           point_size=12.0, point_shape="circle", precision="float32",
                                            visible=False)
         nodes += [self._coll, self._capt]
         self._world_nodes = nodes
@@ -280,9 +280,10 @@ class Dashboard:
         self._live.points = _segments(tail, 0.8) if len(tail) >= 2 else np.zeros((1, 2, 3), np.float32)
 
     def _draw_marks(self, snap: Snapshot) -> None:
-        if snap.marks_version == self._marks_version:
+        key = (snap.marks_version, len(snap.collision_marks), len(snap.capture_marks))
+        if key == self._marks_version:
             return
-        self._marks_version = snap.marks_version
+        self._marks_version = key
         for handle, xy in ((self._coll, snap.collision_marks), (self._capt, snap.capture_marks)):
             if len(xy):
                 pts = np.zeros((len(xy), 3), np.float32)

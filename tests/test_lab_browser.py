@@ -1,0 +1,107 @@
+"""The lab in a real headless Chromium: the arena is drawn; Learn, Record, Fit, Drive with RECNA.
+
+Runs with Debian's /usr/bin/chromium through Python playwright (never `playwright install`).
+In CI (CI=true) it must run; elsewhere it skips when chromium or playwright is missing.
+Screenshots go to artifacts/ (git-ignored) in the repository root.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.lab_helpers import lab_threads, wait_for
+
+CHROMIUM = "/usr/bin/chromium"
+ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
+IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+pytestmark = pytest.mark.browser
+
+try:
+    from playwright.sync_api import sync_playwright
+except ImportError:  # pragma: no cover - depends on the machine
+    sync_playwright = None
+
+
+def _need_browser():
+    missing = []
+    if sync_playwright is None:
+        missing.append("python playwright is not installed")
+    if not (os.path.exists(CHROMIUM) or shutil.which("chromium")):
+        missing.append(f"{CHROMIUM} is missing")
+    if missing:
+        if IN_CI:
+            pytest.fail("browser test must run in CI: " + "; ".join(missing))
+        pytest.skip("; ".join(missing))
+
+
+def _blue_pixels(png: bytes) -> int:
+    import io
+
+    from matplotlib import image as mpimg
+
+    img = mpimg.imread(io.BytesIO(png), format="png")[..., :3]
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return int(((b > 0.7) & (r < 0.35) & (g < 0.5)).sum())
+
+
+def test_lab_in_a_browser(tmp_path):
+    _need_browser()
+    import viser
+
+    from app.lab.core import LabCore
+    from app.lab.dashboard import Dashboard
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    dash = Dashboard(core, server).start()
+    try:
+        with sync_playwright() as p:
+            ctx = p.chromium.launch_persistent_context(
+                str(tmp_path / "chromium"), executable_path=CHROMIUM, viewport={"width": 1400, "height": 900},
+                args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                      "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+            page = ctx.new_page()
+            page.goto(f"http://127.0.0.1:{server.get_port()}")
+            page.get_by_role("button", name="Learn", exact=True).wait_for(timeout=20000)
+            page.wait_for_timeout(2500)
+            shot = page.screenshot(path=str(ARTIFACTS / "lab-1-start.png"))
+            assert _blue_pixels(shot) > 5000, "the arena (blue walls and obstacles) is not on the canvas"
+
+            page.get_by_role("button", name="Learn", exact=True).click()
+            wait_for(lambda: core.learning, what="learning on")
+            page.wait_for_timeout(1500)
+            page.get_by_role("button", name="Stop learning").click()
+            # small step counts through the GUI fields, then Record
+            dash._rec_steps.value = 400
+            page.get_by_role("button", name="Record").click()
+            wait_for(lambda: core.recordings, timeout=30, what="a recording")
+            wait_for(lambda: dash._train_on.value in core.recordings, what="recording listed")
+            dash._preset.value = "custom"
+            dash._size.value = 40
+            dash._ridge.value = 1e-4
+            page.get_by_role("button", name="Fit").click()
+            wait_for(lambda: core.models, timeout=60, what="a fitted readout")
+            page.get_by_text("NMSE", exact=False).first.wait_for(timeout=20000)
+            wait_for(lambda: dash._readout.value in core.models, what="readout listed")
+            page.get_by_role("button", name="Drive with: RECNA").click()
+            wait_for(lambda: core.driver_name in core.models, what="RECNA driving")
+            page.get_by_text(f"driving: {core.driver_name}", exact=False).first.wait_for(timeout=10000)
+            page.wait_for_timeout(1500)
+            shot = page.screenshot(path=str(ARTIFACTS / "lab-2-recna.png"), full_page=True)
+            assert _blue_pixels(shot) > 5000
+            snap = core.snapshot()
+            assert np.isfinite(snap.plot_shadow[-20:]).all()
+            ctx.close()
+    finally:
+        dash.stop()
+        core.stop()
+        server.stop()
+    assert lab_threads() == []

@@ -606,8 +606,11 @@ class Dashboard:
         for cid, n in list(self._framed.items()):
             if cid not in clients:
                 del self._framed[cid]
-            elif 0 > n or n < 3:           # frame when due, and twice more a few frames later
-                self._frame_camera(clients[cid])
+            elif n < 90:
+                # the browser may report its own camera a little after connecting: frame it when
+                # due and every 15 frames during its first 3 seconds, then leave it to the user
+                if n < 0 or n % 15 == 0:
+                    self._frame_camera(clients[cid])
                 self._framed[cid] = max(n, 0) + 1
 
     def _forward_notices(self) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from reservoir import nmse
@@ -37,3 +39,17 @@ class TeacherShadow:
         return {"nmse_vs_teacher": float(nmse(teacher, student_turns)),
                 "roughness_student": roughness(student_turns),
                 "roughness_teacher_shadow": roughness(teacher)}
+
+
+def reappearance_delays(respawn_steps: list[int], capture_steps: list[int]) -> dict[str, Any]:
+    """Steps from each reappearance of the target to its next capture (E4)."""
+    captures = np.sort(np.asarray(capture_steps, dtype=np.int64))
+    delays, missed = [], 0
+    for r in respawn_steps:
+        i = int(np.searchsorted(captures, r, side="right"))
+        if i < len(captures):
+            delays.append(int(captures[i] - r))
+        else:
+            missed += 1
+    return {"reappearances": len(respawn_steps), "captured_after": len(delays), "not_yet_captured": missed,
+            "mean_steps_to_capture": float(np.mean(delays)) if delays else None, "delays": delays}

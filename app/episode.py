@@ -48,9 +48,9 @@ class RunResult:
 
     def roughness(self) -> float:
         """Mean absolute change of the turn per step (degrees), the smoothness measure."""
-        if self.turns is None or len(self.turns) < 2:
-            return 0.0
-        return float(np.mean(np.abs(np.diff(self.turns))))
+        from app.compare import roughness
+
+        return roughness(self.turns) if self.turns is not None else 0.0
 
     def summary(self) -> dict:
         out = {"steps": self.steps, "collisions": self.collisions, "captures": self.captures,

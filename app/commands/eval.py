@@ -7,17 +7,19 @@ import argparse
 import numpy as np
 
 from app.commands.teach import positive_int, seed_int
+from app.compare import TeacherShadow, reappearance_delays
 from app.controllers import ControllerFileError, load_controller
-from app.episode import RunResult, run_episode, run_generators
+from app.episode import run_episode, run_generators
 from app.output import emit, progress
 from sim import RobotParams, Simulator
+from reservoir import ReservoirFileError
 from teacher import TeacherFileError
 from teacher.npzfile import write_npz
 from worlds import WorldError, load_world
 
 NAME = "eval"
 HELP = "Run a frozen controller (a controller file or 'reflex') and report how it does."
-ERRORS = (WorldError, TeacherFileError, ControllerFileError)
+ERRORS = (WorldError, TeacherFileError, ControllerFileError, ReservoirFileError)
 TRAJECTORY_FORMAT = "recna-trajectory"
 
 
@@ -26,21 +28,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", required=True, metavar="FILE.npz|reflex", help="what drives the robot")
     parser.add_argument("--steps", required=True, type=positive_int, metavar="N", help="steps to run")
     parser.add_argument("--seed", required=True, type=seed_int, metavar="S", help="seed of the run")
+    parser.add_argument("--compare-teacher", metavar="TEACHER.npz",
+                        help="also report how closely the driver's turn follows what this teacher would "
+                             "command on the same inputs (NMSE) and both outputs' roughness")
     parser.add_argument("--trajectory", metavar="FILE.npz", help="save poses and turns here (atomically)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
-
-
-def reappearance_latency(result: RunResult) -> tuple[list[int], int]:
-    """Steps from each target reappearance to the next capture, and how many went uncaptured."""
-    captures = np.asarray(result.capture_steps, dtype=np.int64)
-    latencies, missed = [], 0
-    for r in result.respawn_steps:
-        i = int(np.searchsorted(captures, r, side="right"))
-        if i < len(captures):
-            latencies.append(int(captures[i] - r))
-        else:
-            missed += 1
-    return latencies, missed
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,8 +42,17 @@ def run(args: argparse.Namespace) -> int:
     controller = load_controller(args.controller, rng=ctrl_rng)
     if getattr(controller, "learning", False):
         controller.learning = False
+    watchers = []
+    shadow = None
+    if args.compare_teacher:
+        teacher = load_controller(args.compare_teacher, rng=np.random.default_rng(np.random.SeedSequence(args.seed).spawn(3)[2]))
+        if getattr(teacher, "learning", False):
+            teacher.learning = False
+        shadow = TeacherShadow(teacher, args.steps)
+        watchers.append(shadow)
     with progress(args.steps, f"eval {world.name}") as bar:
-        result = run_episode(sim, controller, args.steps, sim_rng, record=bool(args.trajectory),
+        result = run_episode(sim, controller, args.steps, sim_rng, watchers=watchers,
+                             record=bool(args.trajectory) or shadow is not None,
                              progress=lambda done: bar.update(done - bar.n))
     summary = {"world": world.name, "controller": args.controller, "seed": args.seed, **result.summary()}
     lines = [f"{args.controller} in {world.name}, seed {args.seed}: {result.steps:,} steps",
@@ -59,13 +60,21 @@ def run(args: argparse.Namespace) -> int:
              f"  coverage   {result.coverage:.3f}",
              f"  speed      {result.steps_per_second:,.0f} steps/s ({result.seconds:.2f} s)"]
     if result.respawn_steps:
-        latencies, missed = reappearance_latency(result)
-        summary["reappearances"] = len(result.respawn_steps)
-        summary["reappearances_missed"] = missed
-        summary["steps_to_capture_mean"] = round(float(np.mean(latencies)), 1) if latencies else None
-        lines.append(f"  reappearances {len(result.respawn_steps)}, captured after "
-                     + (f"{np.mean(latencies):.0f} steps on average" if latencies else "(never)")
-                     + (f", {missed} not captured" if missed else ""))
+        delays = reappearance_delays(result.respawn_steps, result.capture_steps)
+        mean = delays["mean_steps_to_capture"]
+        summary["reappearances"] = delays["reappearances"]
+        summary["reappearances_missed"] = delays["not_yet_captured"]
+        summary["steps_to_capture_mean"] = round(mean, 1) if mean is not None else None
+        lines.append(f"  reappearances {delays['reappearances']}, captured after "
+                     + (f"{mean:.0f} steps on average" if mean is not None else "(never)")
+                     + (f", {delays['not_yet_captured']} not captured" if delays["not_yet_captured"] else ""))
+    if shadow is not None:
+        comparison = shadow.report(result.turns)
+        summary.update({"teacher": args.compare_teacher, **{k: round(v, 4) for k, v in comparison.items()}})
+        lines.append(f"  vs teacher: NMSE {comparison['nmse_vs_teacher']:.3f} of the driver's turn against "
+                     f"{args.compare_teacher}'s on the same inputs")
+        lines.append(f"  roughness  driver {comparison['roughness_student']:.3f}, teacher "
+                     f"{comparison['roughness_teacher_shadow']:.3f} deg/step (mean |change of turn| per step)")
     if args.trajectory:
         write_npz(args.trajectory, {"format": TRAJECTORY_FORMAT, "format_version": 1, "world": world.name,
                                     "controller": args.controller, "seed": args.seed, "steps": result.steps},

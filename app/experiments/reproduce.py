@@ -16,9 +16,10 @@ from typing import Any, Callable
 
 import numpy as np
 
+from app.compare import reappearance_delays
 from app.experiments.plan import Plan
 from app.experiments.prepare import teach_and_record
-from app.experiments.trials import fit_and_test, test_controller
+from app.experiments.trials import fit_and_test, drive_trial
 from worlds.fileio import atomic_savez, atomic_write_bytes
 
 CONFIGS = ("RECNA1", "RECNA2", "RECNA3")
@@ -50,13 +51,13 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     short, long_ = plan.short_test_steps, plan.long_test_steps
 
     jobs: dict[str, Future] = {}
-    jobs["inasy_e1_long"] = executor.submit(test_controller, "E1", t1, steps=long_, seed=test_seed, record=True)
+    jobs["inasy_e1_long"] = executor.submit(drive_trial, "E1", t1, steps=long_, seed=test_seed, record=True)
     jobs["recna1_e1_long"] = executor.submit(
         fit_and_test, d1, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
         tests=[{"world": "E1", "steps": long_, "seed": test_seed, "record": True, "teacher": t1}])
     for k in range(plan.teacher_runs):
-        jobs[f"inasy_e1_short_{k}"] = executor.submit(test_controller, "E1", t1, steps=short, seed=test_seed + 1 + k)
-        jobs[f"inasy_e2_short_{k}"] = executor.submit(test_controller, "E2", t1, steps=short, seed=test_seed + 1 + k)
+        jobs[f"inasy_e1_short_{k}"] = executor.submit(drive_trial, "E1", t1, steps=short, seed=test_seed + 1 + k)
+        jobs[f"inasy_e2_short_{k}"] = executor.submit(drive_trial, "E2", t1, steps=short, seed=test_seed + 1 + k)
     for config in CONFIGS:
         for k in range(plan.networks):
             tests = [{"world": "E2", "steps": short, "seed": test_seed + 1 + k, "record": k == 0}]
@@ -64,12 +65,12 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
                 tests.append({"world": "E1", "steps": short, "seed": test_seed + 1 + k})
             jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, {"config": config},
                                                        seed=seeds["nets"], index=k, tests=tests)
-    jobs["inasy_e3_long"] = executor.submit(test_controller, "E3", t3, steps=long_, seed=test_seed, record=True)
+    jobs["inasy_e3_long"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed, record=True)
     jobs["recna_e3"] = executor.submit(
         fit_and_test, d3, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
         tests=[{"world": "E3", "steps": long_, "seed": test_seed, "record": True, "teacher": t3},
                {"world": "E4", "steps": plan.e4_steps, "seed": test_seed, "record": True, "probe_units": 7}])
-    jobs["inasy_e4"] = executor.submit(test_controller, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
+    jobs["inasy_e4"] = executor.submit(drive_trial, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
 
     names = {fut: name for name, fut in jobs.items()}
     done: dict[str, Any] = {}
@@ -103,19 +104,6 @@ def _mean_sd(values) -> dict[str, float]:
     arr = np.asarray(values, dtype=float)
     return {"mean": float(arr.mean()), "sd": float(arr.std(ddof=1)) if arr.size > 1 else 0.0,
             "values": arr.tolist()}
-
-
-def reappearance_delays(respawn_steps: list[int], capture_steps: list[int], steps: int) -> dict[str, Any]:
-    """Steps from each reappearance of the target to its next capture (E4)."""
-    delays, missed = [], 0
-    for r in respawn_steps:
-        later = [c for c in capture_steps if c > r]
-        if later:
-            delays.append(later[0] - r)
-        else:
-            missed += 1
-    return {"reappearances": len(respawn_steps), "captured_after": len(delays), "not_yet_captured": missed,
-            "mean_steps_to_capture": float(np.mean(delays)) if delays else None, "delays": delays}
 
 
 def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
@@ -166,8 +154,8 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
     traces["fig6_unit_traces"] = recna_e4["unit_traces"]
     traces["fig6_respawn_steps"] = np.asarray(recna_e4["respawn_steps"], dtype=np.int64)
     traces["fig6_capture_steps"] = np.asarray(recna_e4["capture_steps"], dtype=np.int64)
-    r["e4"] = {"RECNA": {**_strip(recna_e4), **reappearance_delays(recna_e4["respawn_steps"], recna_e4["capture_steps"], recna_e4["steps"])},
-               "INASY": {**_strip(inasy_e4), **reappearance_delays(inasy_e4["respawn_steps"], inasy_e4["capture_steps"], inasy_e4["steps"])},
+    r["e4"] = {"RECNA": {**_strip(recna_e4), **reappearance_delays(recna_e4["respawn_steps"], recna_e4["capture_steps"])},
+               "INASY": {**_strip(inasy_e4), **reappearance_delays(inasy_e4["respawn_steps"], inasy_e4["capture_steps"])},
                "units": recna_e4["units"]}
     r["claims"] = judge(r)
     return r, traces

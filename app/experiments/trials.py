@@ -47,7 +47,7 @@ def fit_model(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
     return {"nmse": float(nmse), "fit_seconds": seconds, "path": out_path, "index": index}
 
 
-def test_controller(world: str, controller: str, *, steps: int, seed: int, record: bool = False,
+def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: bool = False,
                     teacher_for_comparison: str | None = None, probe_units: int = 0,
                     drift_std: float = 0.0) -> dict[str, Any]:
     """Run a frozen controller (``"reflex"``, a teacher file or a model file) in ``world``.
@@ -96,7 +96,7 @@ def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
     with tempfile.TemporaryDirectory() as tmp:
         path = out_path or os.path.join(tmp, "model.npz")
         fitted = fit_model(demo_path, spec, seed=seed, index=index, out_path=path)
-        results = [test_controller(t["world"], path, steps=int(t["steps"]), seed=int(t["seed"]),
+        results = [drive_trial(t["world"], path, steps=int(t["steps"]), seed=int(t["seed"]),
                                    record=bool(t.get("record", False)),
                                    teacher_for_comparison=t.get("teacher"),
                                    probe_units=int(t.get("probe_units", 0)),

@@ -1,0 +1,132 @@
+"""recna reproduce --quick, recna sweep (local processes and a Dask cluster), recna bench."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from app.demo import record_demo
+from app.episode import run_generators
+from app.compare import reappearance_delays
+from app.experiments.trials import fit_and_test, drive_trial
+from sim import Simulator
+from teacher import reflex_only
+from worlds import load_world
+
+
+@pytest.fixture(scope="module")
+def reflex_demo(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("demo") / "demo_E1.npz"
+    sim_rng, ctrl_rng = run_generators(3)
+    record_demo(Simulator(load_world("E1")), reflex_only(ctrl_rng), 1500, sim_rng, path)
+    return path
+
+
+def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
+    out = tmp_path / "rq"
+    assert main(["reproduce", "--quick", "--out", str(out), "--workers", "2", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["quick"] is True and summary["claims"]
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["table3"]) >= {"RECNA1", "RECNA2", "RECNA3", "INASY"}
+    for config in ("RECNA1", "RECNA2", "RECNA3"):
+        nmse = results["table3"][config]["e1_nmse"]["values"]
+        assert len(nmse) == results["plan"]["networks"] and all(0 < v < 1.5 for v in nmse)
+    assert results["table4"]["INASY"]["steps"] == results["plan"]["long_test_steps"]
+    report = (out / "report.md").read_text()
+    assert "Table 3" in report and "Table 4" in report and "6.3 (7.66)" in report
+    for name in results["figures"]:
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(results["figures"]) == 5
+    assert (out / "teacher_E1.npz").exists() and (out / "demo_E3.npz").exists()
+
+
+def test_trials_are_deterministic_by_seed(reflex_demo):
+    a = fit_and_test(str(reflex_demo), {"config": "RECNA1", "size": 60}, seed=1, index=0,
+                     tests=[{"world": "E2", "steps": 800, "seed": 5, "record": True}])
+    b = fit_and_test(str(reflex_demo), {"config": "RECNA1", "size": 60}, seed=1, index=0,
+                     tests=[{"world": "E2", "steps": 800, "seed": 5, "record": True}])
+    assert a["nmse"] == b["nmse"]
+    np.testing.assert_array_equal(a["tests"][0]["poses"], b["tests"][0]["poses"])
+    c = fit_and_test(str(reflex_demo), {"config": "RECNA1", "size": 60}, seed=1, index=1,
+                     tests=[{"world": "E2", "steps": 800, "seed": 5, "record": True}])
+    assert c["nmse"] != a["nmse"]
+
+
+def test_compare_with_teacher_reports_nmse_and_roughness(tmp_path, reflex_demo):
+    model = tmp_path / "m.npz"
+    from app.experiments.trials import fit_model
+
+    fit_model(str(reflex_demo), {"config": "RECNA1", "size": 80}, seed=0, index=0, out_path=str(model))
+    out = drive_trial("E1", str(model), steps=600, seed=2, teacher_for_comparison="reflex")
+    assert out["nmse_vs_teacher"] >= 0 and out["roughness_student"] >= 0
+    assert out["roughness_teacher_shadow"] > 0
+
+
+def test_reappearance_delays():
+    d = reappearance_delays([100, 500, 900], [50, 160, 700])
+    assert d["delays"] == [60, 200] and d["not_yet_captured"] == 1
+    assert d["mean_steps_to_capture"] == 130
+
+
+def _spec(tmp_path, **extra) -> Path:
+    spec = {"grid": {"config": ["RECNA1"], "size": [40, 60]}, "networks": 1, "seed": 0,
+            "tests": [{"world": "E1", "steps": 400, "seed": 1}, {"world": "E2", "steps": 400, "seed": 1}]}
+    spec.update(extra)
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(spec))
+    return path
+
+
+def test_sweep_local_pool_writes_table(tmp_path, reflex_demo, capsys):
+    out = tmp_path / "table"
+    assert main(["sweep", str(_spec(tmp_path)), "--demo", str(reflex_demo), "--out", str(out),
+                 "--workers", "2", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["rows"] == 4
+    rows = json.loads(out.with_suffix(".json").read_text())
+    assert {(r["size"], r["world"]) for r in rows} == {(40, "E1"), (40, "E2"), (60, "E1"), (60, "E2")}
+    assert out.with_suffix(".csv").read_text().startswith("config_id,")
+
+
+def test_sweep_on_a_local_dask_cluster(tmp_path, reflex_demo):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        out = tmp_path / "dask_table"
+        assert main(["sweep", str(_spec(tmp_path)), "--demo", str(reflex_demo), "--out", str(out),
+                     "--scheduler", cluster.scheduler_address]) == 0
+    rows = json.loads(out.with_suffix(".json").read_text())
+    assert len(rows) == 4 and all(r["steps"] == 400 for r in rows)
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"grid": {"confg": ["RECNA1"]}}, "grid.confg"),
+    ({"tests": []}, "tests"),
+    ({"grid": {"config": ["RECNA9"]}}, "RECNA9"),
+    ({"networks": 0}, "networks"),
+])
+def test_sweep_bad_spec_exits_2_with_one_line(tmp_path, reflex_demo, capsys, bad, message):
+    assert main(["sweep", str(_spec(tmp_path, **bad)), "--demo", str(reflex_demo), "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+
+
+def test_sweep_bad_demo_exits_2(tmp_path, capsys):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a demo")
+    assert main(["sweep", str(_spec(tmp_path)), "--demo", str(bad), "--out", str(tmp_path / "t")]) == 2
+    assert "bad.npz" in capsys.readouterr().err
+
+
+def test_bench_measures_every_headline(capsys):
+    from app.bench import format_report, measure
+
+    m = measure(steps=200, repeats=1, fit_steps=1000)
+    for key in ("sim_step_us", "teacher_step_us", "recna400_tick_us", "recna600_tick_us", "fit_600_30k_s"):
+        assert m[key] == m[key] and m[key] != 0  # a number, not NaN
+    assert "RECNA tick, 600 units" in format_report(m)

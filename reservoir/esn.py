@@ -118,7 +118,9 @@ class ESN:
         self._x = self._z[:n]
         self._u = self._z[n:n + d]
         self._pre = np.zeros(n, dtype=dtype)
-        self._readout: tuple[np.ndarray, np.ndarray, bool] | None = None  # (matrix over z, y buffer, scalar)
+        self._paper_form = config.form == "paper"
+        # (readout matrix over z, output buffer, the matrix's single row if the output is scalar)
+        self._readout: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
 
     # ------------------------------------------------------------------ properties
     @property
@@ -174,28 +176,31 @@ class ESN:
         float or ndarray
             A Python float if the readout was fitted on 1-D targets (the RECNA turn angle);
             otherwise a preallocated array of shape (O,) that the next call overwrites (copy it
-            to keep it). Nothing is allocated per call apart from that float.
+            to keep it). Nothing is allocated per call apart from that float (and the
+            numpy scalar it is converted from).
         """
         readout = self._readout  # read once: fit() in another thread swaps the whole tuple
         if readout is None:
             raise RuntimeError("step() needs a trained readout: call fit() or load a model first")
-        readout_matrix, y, scalar_output = readout
+        readout_matrix, y, scalar_row = readout
         if getattr(u, "shape", None) != self._u.shape:
             u = np.asarray(u)
             if u.shape != self._u.shape:
                 raise ValueError(f"u must have shape ({self.input_dim},), got {u.shape}")
+        z, pre = self._z, self._pre
         self._u[:] = u
-        pre = self._pre
-        np.matmul(self._step_matrix, self._z, out=pre)
-        if self.config.form == "paper":
+        np.matmul(self._step_matrix, z, out=pre)
+        if self._paper_form:
             np.tanh(pre, out=self._x)
         else:
             np.tanh(pre, out=pre)
             pre *= self._leak
             self._x *= self._one_minus_leak
             self._x += pre
-        np.matmul(readout_matrix, self._z, out=y)
-        return float(y[0]) if scalar_output else y
+        if scalar_row is not None:
+            return float(scalar_row.dot(z))  # [W_out | 0 | b_out] · [x; u; 1]
+        np.matmul(readout_matrix, z, out=y)
+        return y
 
     # ------------------------------------------------------------------ batch runs
     def run(self, U: np.ndarray, *, units: Sequence[int] | slice | None = None,
@@ -220,7 +225,7 @@ class ESN:
         if self._readout is None:
             raise RuntimeError("predict() needs a trained readout: call fit() or load a model first")
         U = self._check_inputs(U)
-        readout_matrix, _, scalar_output = self._readout
+        readout_matrix, _, scalar_row = self._readout
         W_out_t = np.ascontiguousarray(readout_matrix[:, :self.size].T)
         b_out = readout_matrix[:, -1]
         Y = np.empty((U.shape[0], readout_matrix.shape[0]), dtype=self.dtype)
@@ -228,7 +233,7 @@ class ESN:
             out = Y[start:start + block.shape[0]]
             np.matmul(block, W_out_t, out=out)
             out += b_out
-        return Y[:, 0] if scalar_output else Y
+        return Y[:, 0] if scalar_row is not None else Y
 
     # ------------------------------------------------------------------ training
     def fit(self, inputs: np.ndarray | Sequence[tuple[np.ndarray, np.ndarray]],
@@ -308,8 +313,9 @@ class ESN:
         readout[:, :self.size] = self.W_out
         readout[:, -1] = self.b_out
         self._scalar_output = bool(scalar_output) and self.W_out.shape[0] == 1
-        self._readout = (readout.astype(self.dtype), np.zeros(self.W_out.shape[0], dtype=self.dtype),
-                         self._scalar_output)
+        readout = readout.astype(self.dtype)
+        self._readout = (readout, np.zeros(readout.shape[0], dtype=self.dtype),
+                         readout[0].copy() if self._scalar_output else None)
 
     # ------------------------------------------------------------------ the harvest loop
     def _harvest(self, U: np.ndarray, *, chunk_steps: int, noise_rng: np.random.Generator | None = None,

@@ -83,10 +83,12 @@ def read_model(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict[str
         missing = [key for key in (*ARRAY_KEYS, "meta") if key not in loaded.files]
         if missing:
             raise ReservoirFileError(path, f"not a reservoir model: missing {', '.join(missing)}")
-        try:
-            raw = {key: loaded[key] for key in (*ARRAY_KEYS, "meta")}
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-            raise ReservoirFileError(path, f"damaged archive ({exc})") from None
+        raw = {}
+        for key in (*ARRAY_KEYS, "meta"):
+            try:
+                raw[key] = loaded[key]
+            except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+                raise ReservoirFileError(path, f"damaged archive: cannot read {key} ({exc})") from None
     meta = _parse_meta(path, raw.pop("meta"))
     arrays = _check_arrays(path, raw, meta)
     return arrays, meta

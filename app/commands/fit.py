@@ -16,7 +16,7 @@ from app.output import emit, progress as progress_bar
 from reservoir import ESN, PRESETS, ESNConfig, ReservoirFileError, format_pools, parse_pools
 
 NAME = "fit"
-HELP = "train a reservoir (RECNA1/2/3) on demonstration files and save the model (.npz)"
+HELP = "Train a reservoir (RECNA1/2/3 or custom) on demonstration files and save the model (.npz)."
 
 INPUT_DIM = 34
 DEMO_KEYS = ("inputs", "turn", "pose", "collision", "capture", "meta")

@@ -99,3 +99,36 @@ def nearest_segment_point(px, py, segments):
             bx = qx
             by = qy
     return best, bx, by
+
+
+@njit(cache=True, nogil=True)
+def sense_rays(ox, oy, heading_rad, rel_angles, radius, sensor_range, noise, noise_on_miss,
+               segments, discs, present, colour_of_kind, out_distance, out_colour):
+    """The distance and colour sensors in one pass (see :meth:`sim.Simulator.sense`).
+
+    ``out_distance[k] = clip((t_k - radius + noise_k) / sensor_range, 0, 1)`` for a ray that hits
+    something within range (``t_k`` from :func:`cast_rays`), and exactly 1 for a miss unless
+    ``noise_on_miss``; ``out_colour[k] = colour_of_kind[kind_k]``.
+    """
+    n = rel_angles.shape[0]
+    angles = np.empty(n)
+    for i in range(n):
+        angles[i] = heading_rad + rel_angles[i]
+    t = np.empty(n)
+    kind = np.empty(n, dtype=np.int64)
+    cast_rays(ox, oy, angles, radius + sensor_range, segments, discs, present, t, kind)
+    for i in range(n):
+        hit = kind[i] != KIND_NONE
+        if hit or noise_on_miss:
+            surface = t[i] - radius
+            if surface < 0.0:
+                surface = 0.0
+            reading = (surface + noise[i]) / sensor_range
+            if reading < 0.0:
+                reading = 0.0
+            elif reading > 1.0:
+                reading = 1.0
+            out_distance[i] = reading
+        else:
+            out_distance[i] = 1.0
+        out_colour[i] = colour_of_kind[kind[i]]

@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sim.arena import Arena
-from sim.kernels import KIND_NONE, KIND_SOLID, KIND_TARGET, cast_rays, nearest_segment_point
+from sim.kernels import KIND_NONE, KIND_SOLID, KIND_TARGET, cast_rays, nearest_segment_point, sense_rays
 from sim.params import COLOUR_BLUE, COLOUR_NONE, COLOUR_YELLOW, RobotParams
 from worlds import World
 
@@ -112,6 +112,8 @@ class Simulator:
         self._angles_rad = np.deg2rad(self.params.sensor_angles_deg())
         self._max_t = self.params.radius + self.params.sensor_range
         self._respawn = world.respawn
+        self._zeros = np.zeros(self.params.n_sensors)
+        self._present_cache: dict[tuple[bool, ...], np.ndarray] = {}
 
     def initial_state(self) -> SimState:
         x, y, heading = self.arena.world.start_pose
@@ -135,20 +137,31 @@ class Simulator:
         return np.maximum(t - p.radius, 0.0), kind
 
     def sense(self, state: SimState, rng: np.random.Generator) -> Observation:
-        """Read the 17 distance and 17 colour sensors (noise drawn from ``rng``)."""
+        """Read the 17 distance and 17 colour sensors (noise drawn from ``rng``).
+
+        Exactly one ``rng.normal`` draw of ``n_sensors`` values per call (and, with colour
+        noise, two more draws), whether or not the rays hit, so runs stay reproducible.
+        """
         p = self.params
-        surface, kind = self.cast(state)
-        noise = rng.normal(0.0, p.noise_std, p.n_sensors) if p.noise_std > 0 else 0.0
-        hit = kind != KIND_NONE
-        noisy = surface + (noise if p.noise_on_miss else np.where(hit, noise, 0.0))
-        distance = np.clip(noisy / p.sensor_range, 0.0, 1.0)
-        if not p.noise_on_miss:
-            distance[~hit] = 1.0
-        colour = _COLOUR_OF_KIND[kind]
+        n = p.n_sensors
+        noise = rng.normal(0.0, p.noise_std, n) if p.noise_std > 0 else self._zeros
+        distance = np.empty(n)
+        colour = np.empty(n)
+        sense_rays(state.x, state.y, math.radians(state.heading), self._angles_rad, p.radius,
+                   p.sensor_range, noise, p.noise_on_miss, self.arena.segments, self.arena.discs,
+                   self._present_array(state.present), _COLOUR_OF_KIND, distance, colour)
         if p.colour_noise > 0:
-            flip = rng.random(p.n_sensors) < p.colour_noise
-            colour = np.where(flip, rng.choice(_COLOUR_OF_KIND, p.n_sensors), colour)
+            flip = rng.random(n) < p.colour_noise
+            colour = np.where(flip, rng.choice(_COLOUR_OF_KIND, n), colour)
         return Observation(distance=distance, colour=colour)
+
+    def _present_array(self, present: tuple[bool, ...]) -> np.ndarray:
+        cached = self._present_cache.get(present)
+        if cached is None:
+            cached = np.array(present, dtype=np.bool_)
+            if len(self._present_cache) < 4096:
+                self._present_cache[present] = cached
+        return cached
 
     def step(self, state: SimState, turn: float, rng: np.random.Generator
              ) -> tuple[SimState, Observation, Events]:

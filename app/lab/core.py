@@ -578,8 +578,17 @@ class LabCore:
         if len(data) > MAX_FILE_BYTES:
             raise WorldError(filename, "", f"file is {len(data)} bytes, over the {MAX_FILE_BYTES} byte (2 MB) limit")
         world = loads_world(data, filename)
+        return self.add_world(world, Path(filename).stem or world.name)
+
+    def add_world(self, world: World, name: str | None = None) -> str:
+        """Add a checked world (an upload, or one drawn in the world editor) to the catalogue.
+
+        It is kept in the lab folder as ``worlds/<name>.json`` (written atomically; the same name
+        replaces the file). Raises WorldError if the robot does not fit at the start; the catalogue
+        is then untouched. Returns the world's key (``name``, or ``file:<name>`` for E1..E4).
+        """
         Simulator(world, self.params)                    # the robot must fit at the start
-        stem = safe_name(Path(filename).stem or world.name, fallback="world")
+        stem = safe_name(name or world.name, fallback="world")
         key = self._world_key(stem)
         if self.store is not None:
             self.store.save_world_text(stem, dumps_world(world))

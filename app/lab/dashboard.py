@@ -125,6 +125,8 @@ class Dashboard:
                                    titlebar_content=None)
         server.gui.main_panel.dock_right()      # the arena is not hidden behind the controls
         self._framed: dict[int, int] = {}   # client id -> frames since its camera was framed (-1: due)       # client id -> world version its camera was framed for
+        # parents of the lab's own nodes, so the world editor can hide them while it draws under /edit
+        self._layers = [server.scene.add_frame(name, show_axes=False) for name in ("/world", "/trail", "/marks")]
         self._build_robot()
         self._build_gui()
         server.on_client_connect(self._on_connect)
@@ -169,8 +171,20 @@ class Dashboard:
             if client.client_id not in self._framed:
                 self._framed[client.client_id] = -1     # the render thread frames it (once)
 
+    def view_bounds(self) -> tuple[float, float, float, float]:
+        """What the camera frames: the edited world while editing, else the lab's world."""
+        editor = getattr(self, "editor", None)
+        if editor is not None and editor.active:
+            return editor.bounds()
+        return self.core.sim.world.bounds
+
+    def set_lab_visible(self, visible: bool) -> None:
+        """Show or hide the lab's world, trail, marks and robot (hidden while the world is edited)."""
+        for h in self._layers + [self._robot]:
+            h.visible = visible
+
     def _frame_camera(self, client: viser.ClientHandle | None = None) -> None:
-        bounds = self.core.sim.world.bounds
+        bounds = self.view_bounds()
         targets = [client] if client is not None else list(self.server.get_clients().values())
         position, look_at, fov = camera_for(bounds)
         far = position[2] * 4.0
@@ -418,10 +432,11 @@ class Dashboard:
                                                  mime_type="application/json")
             self._upload.on_upload(self._cb(self._do_upload))
 
-        # A place for the world editor (worlds/edit.py) once it is integrated.
+        # The world editor (worlds/edit.py driven by app/lab/editor_panel.py).
+        from app.lab.editor_panel import EditorPanel
+
         self.edit_folder = gui.add_folder("Edit world", expand_by_default=False)
-        with self.edit_folder:
-            gui.add_markdown("The world editor will appear here.")
+        self.editor = EditorPanel(self, self.edit_folder)
 
     def _world_key(self, world) -> str:
         for key, w in self.core.worlds.items():
@@ -517,6 +532,7 @@ class Dashboard:
                 if self._frames % self.plot_every == 0:
                     self._draw_plots(snap)
                 self._refresh_catalogue()
+                self.editor.refresh()
             self._forward_notices()
             self._reframe_new_clients()
             self._frames += 1
@@ -600,6 +616,7 @@ class Dashboard:
             keep = self._world_pick.value
             self._world_pick.options = worlds
             self._world_pick.value = keep if keep in worlds else worlds[0]
+        self.editor.set_world_list(worlds)
 
     def _reframe_new_clients(self) -> None:
         clients = self.server.get_clients()

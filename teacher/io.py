@@ -63,7 +63,11 @@ def load_teacher(path: str | os.PathLike, *, rng: np.random.Generator) -> Inasy:
         raise TeacherFileError(f"{name}: unsupported teacher format version {meta.get('format_version')!r} "
                                f"(this program reads version {TEACHER_VERSION})")
     try:
-        params = InasyParams.from_dict(meta.get("params") or {})
+        stored = dict(meta.get("params") or {})
+        # Files written before these parameters existed behaved as if they were off.
+        stored.setdefault("aversive_bearing_input", False)
+        stored.setdefault("appetitive_blend", 0.0)
+        params = InasyParams.from_dict(stored)
     except (TypeError, ValueError) as exc:
         raise TeacherFileError(f"{name}: bad params: {exc}") from None
     if set(arrays) != {"weights"}:

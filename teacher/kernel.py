@@ -63,6 +63,9 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     drift_std = p[13]
     drift_tau = p[14]
     max_turn = p[15]
+    bearing_h = p[16] > 0.0
+    ap_reflex = p[17]
+    ap_blend = p[18]
 
     # Conditioned stimuli: proximity on blue rays (aversive), yellow rays (appetitive), traces.
     for k in range(n):
@@ -89,6 +92,11 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
         _put_us(work[U_AV], _sector(st[ST_CONTACT_BEARING], n, fov), spread)
     if captured:
         _put_us(work[U_AP], _sector(capture_bearing, n, fov), spread)
+    if ap_reflex > 0.0:
+        # Innate appetitive reflex: yellow seen close on ray k is itself a US for unit k.
+        for k in range(n):
+            if colour[k] > 0.5 and dist[k] <= ap_reflex:
+                work[U_AP, k] = 1.0
 
     # Response units (local receptive fields) and Hebbian conditioning with per-unit forgetting.
     sum_av = 0.0
@@ -114,8 +122,9 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
             work[c_row, j] = cj
             if cj > 0.0:
                 if m == 0:
-                    sum_av += cj
-                    bear_av += cj * angles[j]
+                    g = h if bearing_h else cj  # h: the nearer side keeps its larger drive
+                    sum_av += g
+                    bear_av += g * angles[j]
                 else:
                     sum_ap += cj
                     bear_ap += cj * angles[j]
@@ -123,7 +132,8 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
                     for k in range(lo, hi):
                         W[m, j, k] += (eta * cj * work[e_row, k] - eps * cj * W[m, j, k]) / n
 
-    # Motor: aversion inhibits attraction; with neither, go straight with a slow drift.
+    # Motor: aversion inhibits attraction (all but a fraction ``ap_blend`` of it); with neither,
+    # go straight with a slow drift.
     if sum_av > 0.0:
         b = bear_av / sum_av
         if abs(b) >= frontal:
@@ -138,6 +148,8 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
                     right += dist[k]
             st[ST_SIDE] = 1.0 if left >= right else -1.0
         turn = st[ST_SIDE] * av_turn * (av_floor + (1.0 - av_floor) * math.cos(math.radians(b)))
+        if ap_blend > 0.0 and sum_ap > 0.0:
+            turn += ap_blend * ap_gain * bear_ap / sum_ap
     else:
         st[ST_SIDE] = 0.0
         if sum_ap > 0.0:

@@ -33,10 +33,10 @@ class InasyParams:
         field: half-width of a unit's receptive field in rays. DAC connects every CS to every
             unit; the prototype found that unstable (the first unit to fire grew weights from
             every ray and the robot circled), so unit j sees rays j-2..j+2 only (prototype).
-        eta_av, eps_av: aversive learning and forgetting rates: eta 0.4 (prototype), eps 1.5
-            (measured here: the prototype's 2 left corners, seen by only 1-2 rays, below
-            threshold, 16 collisions per 100k in E1; 1.0-1.3 avoid better but keep the robot so
-            far from walls that E1 coverage in 10k steps drops below 0.5; docs/teacher.md).
+        eta_av, eps_av: aversive learning and forgetting rates: eta 0.4 (prototype), eps 1.7
+            (measured here, with ``aversive_bearing_input``: eps 1.5 gave E1 collisions
+            10 / 0 / 0 but coverage 0.48 on one seed; 1.7 gives 16 / 7 / 0 with coverage
+            0.55-0.65; 2.0 gives 20 / 19 / 1; docs/teacher.md).
             The forgetting term is per unit (eps c_j w_jk), so a weight decays only while its
             unit is active; the fixed point w = (eta/eps) s makes units fire where they last
             fired, self-limiting. (DAC reimplementations use eta 0.05-0.1, eps 0.5 with a global
@@ -67,6 +67,26 @@ class InasyParams:
             it the frozen teacher fell into cycles in E3 (the "unsuitable cyclic trajectories" of
             [1]). 0 disables it (then the teacher uses no randomness at all).
         max_turn_deg: the output is clipped to this (the actuator's 15 degrees).
+        aversive_bearing_input: the aversive turn's bearing is the average of the firing units'
+            bearings weighted by their input h_j (True) rather than by their activity
+            c_j = min(h_j, 1) (False). Near a wall most units saturate at c = 1, so the
+            c-weighted bearing is close to 0 and its sign is noise: in E3 the robot turned into
+            the nearer wall after captures in corners, and in E1 it misjudged corners. h keeps
+            the nearer side's larger drive (measured: E1 collisions 13 / 53 / 32 -> 10 / 0 / 0,
+            E3 seed 3 70 -> 36 collisions with the other parameters unchanged).
+        appetitive_reflex_dist: an optional innate appetitive reflex: yellow on ray k read at a
+            distance of at most this (normalised) is an appetitive US for unit k, so attraction
+            could condition without chance captures. Off (0) by default: measured with 0.15-0.3
+            it made the reflex-only baseline capture 40-70 targets in E3 instead of ~32 and the
+            learned teacher erratic (one seed conditioned almost nothing and captured 4 or 114
+            targets); with the blend below, captures during learning were not the bottleneck.
+        appetitive_blend: when both modules fire, the turn is the aversive turn plus this
+            fraction of the appetitive turn (0: aversion fully inhibits attraction). With full
+            inhibition the robot alternated between the two every step near targets by walls
+            (+-13 degrees) and often arrived heading into the corner; with 0.5 it approaches
+            while keeping its margin from the wall (E3 captures / collisions with the other
+            defaults: 0 -> 159 / 0, 231 / 13, 254 / 27; 0.5 -> 229 / 0, 286 / 8, 276 / 9;
+            1.0 loses attraction in some runs; ``docs/teacher.md``).
     """
 
     n_rays: int = 17
@@ -74,7 +94,7 @@ class InasyParams:
     theta: float = 0.5
     field: int = 2
     eta_av: float = 0.4
-    eps_av: float = 1.5
+    eps_av: float = 1.7
     eta_ap: float = 2.0
     eps_ap: float = 2.0
     trace_av: float = 0.0
@@ -87,6 +107,9 @@ class InasyParams:
     drift_std_deg: float = 1.0
     drift_tau: float = 50.0
     max_turn_deg: float = 15.0
+    aversive_bearing_input: bool = True
+    appetitive_reflex_dist: float = 0.0
+    appetitive_blend: float = 0.5
 
     def __post_init__(self):
         if self.n_rays < 1 or self.field < 0:
@@ -98,7 +121,7 @@ class InasyParams:
                      "aversive_turn_deg", "frontal_deg", "appetitive_gain"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        for name in ("trace_av", "trace_ap", "aversive_floor"):
+        for name in ("trace_av", "trace_ap", "aversive_floor", "appetitive_reflex_dist", "appetitive_blend"):
             if not 0 <= getattr(self, name) <= 1:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
 
@@ -124,4 +147,6 @@ class InasyParams:
         return np.array([self.theta, self.field, self.eta_av, self.eps_av, self.eta_ap, self.eps_ap,
                          self.trace_av, self.trace_ap, self.us_spread, self.aversive_turn_deg,
                          self.aversive_floor, self.frontal_deg, self.appetitive_gain,
-                         self.drift_std_deg, self.drift_tau, self.max_turn_deg], dtype=np.float64)
+                         self.drift_std_deg, self.drift_tau, self.max_turn_deg,
+                         float(self.aversive_bearing_input), self.appetitive_reflex_dist,
+                         self.appetitive_blend], dtype=np.float64)

@@ -1,8 +1,10 @@
 """The project's headline speeds, measured side by side in one run (``recna bench``).
 
-Each figure is the median over repeats of the per-step time of a loop; the reservoirpy tick,
-when reservoirpy is installed, runs the same closed loop with a reservoirpy 0.4 model in its
-fastest configuration (default sparse W, float64) so the ratio compares like with like.
+Each figure is the median over repeats of the per-step time of a loop. When reservoirpy is
+installed, the same closed loop also runs with a reservoirpy 0.4 model (``Reservoir >> Ridge``,
+one ``model(u)`` call a step, float64) twice: in its default and fastest configuration (a sparse
+W with 10 % of the connections, a cheaper model than the paper's), and with a dense W like the
+paper's (and ours). Both ratios are printed.
 """
 
 from __future__ import annotations
@@ -77,13 +79,14 @@ def _reflex_demo(sim: Simulator, steps: int, seed: int) -> tuple[np.ndarray, np.
     return U, Y
 
 
-def _reservoirpy_tick(sim, U, Y, size, steps, repeats, rng) -> float | None:
+def _reservoirpy_act(U, Y, size, *, rc_connectivity: float = 0.1) -> Callable | None:
+    """A controller's act() backed by a reservoirpy 0.4 model, or None without reservoirpy."""
     try:
         import reservoirpy
         from reservoirpy.nodes import Reservoir, Ridge
     except ImportError:
         return None
-    reservoir = Reservoir(units=size, sr=0.9, lr=1.0, input_dim=34, seed=0)
+    reservoir = Reservoir(units=size, sr=0.9, lr=1.0, input_dim=34, seed=0, rc_connectivity=rc_connectivity)
     readout = Ridge(ridge=1e-6)
     model = reservoir >> readout
     model.fit(U.astype(np.float64), Y.astype(np.float64).reshape(-1, 1), warmup=100)
@@ -95,7 +98,21 @@ def _reservoirpy_tick(sim, U, Y, size, steps, repeats, rng) -> float | None:
         y = model(u)
         return min(max(float(np.asarray(y).ravel()[0]), -15.0), 15.0)
 
-    return _median_per_step(_closed_loop(sim, act, rng), steps, repeats)
+    return act
+
+
+def _paired(loops: dict[str, Callable[[int], None]], steps: int, repeats: int) -> dict[str, list[float]]:
+    """Per-step times of several loops, interleaved repeat by repeat so they share the machine's
+    moods (the ratios of one repeat are measured side by side)."""
+    for loop in loops.values():
+        loop(min(steps, 500))
+    times: dict[str, list[float]] = {name: [] for name in loops}
+    for _ in range(repeats):
+        for name, loop in loops.items():
+            started = time.perf_counter()
+            loop(steps)
+            times[name].append((time.perf_counter() - started) / steps)
+    return times
 
 
 def _replay(sim: Simulator, turns: np.ndarray, seed: int) -> Callable[[int], None]:
@@ -138,9 +155,19 @@ def measure(*, steps: int = 3000, repeats: int = 7, fit_steps: int = 30_000) -> 
     out["teacher_step_us"] = out["teacher_tick_us"] - out["sim_step_us"]
     out["teacher_learning_tick_us"] = 1e6 * _median_per_step(_teacher_run(sim, 3, learning=True), steps, repeats)
 
-    for size, preset in ((400, "RECNA1"), (600, "RECNA3")):
-        controller = RecnaController(_trained_esn(size, preset, U, Y))
-        out[f"recna{size}_tick_us"] = 1e6 * _median_per_step(_closed_loop(sim, controller.act, rng), steps, repeats)
+    loops = {f"recna{size}": _closed_loop(sim, RecnaController(_trained_esn(size, preset, U, Y)).act, rng)
+             for size, preset in ((400, "RECNA1"), (600, "RECNA3"))}
+    for name, connectivity in (("reservoirpy600", 0.1), ("reservoirpy600_dense", 1.0)):
+        act = _reservoirpy_act(U, Y, 600, rc_connectivity=connectivity)
+        if act is not None:
+            loops[name] = _closed_loop(sim, act, rng)
+    times = _paired(loops, steps, repeats)
+    for name, values in times.items():
+        out[f"{name}_tick_us"] = 1e6 * statistics.median(values)
+    for name, key in (("reservoirpy600", "speedup_vs_reservoirpy"),
+                      ("reservoirpy600_dense", "speedup_vs_reservoirpy_dense")):
+        if name in times:
+            out[key] = statistics.median(r / o for r, o in zip(times[name], times["recna600"]))
 
     reps = np.tile(U, (fit_steps // len(U) + 1, 1))[:fit_steps]
     targets = np.tile(Y, fit_steps // len(Y) + 1)[:fit_steps]
@@ -151,11 +178,6 @@ def measure(*, steps: int = 3000, repeats: int = 7, fit_steps: int = 30_000) -> 
         esn.fit(reps, targets, washout=100)
         fit_times.append(time.perf_counter() - started)
     out["fit_600_30k_s"] = statistics.median(fit_times)
-
-    rpy = _reservoirpy_tick(sim, U, Y, 600, steps, repeats, rng)
-    if rpy is not None:
-        out["reservoirpy600_tick_us"] = 1e6 * rpy
-        out["speedup_vs_reservoirpy"] = out["reservoirpy600_tick_us"] / out["recna600_tick_us"]
     return out
 
 
@@ -180,6 +202,8 @@ def format_report(m: dict[str, Any]) -> str:
         row("RECNA tick, 400 units (sense+reservoir+move)", "recna400_tick_us", "us", "<="),
         row("RECNA tick, 600 units", "recna600_tick_us", "us"),
         row("reservoirpy 0.4 tick, 600 units, same loop", "reservoirpy600_tick_us", "us"),
-        row("speed-up over reservoirpy (ratio)", "speedup_vs_reservoirpy", "x", ">="),
+        row("speed-up over reservoirpy (median ratio)", "speedup_vs_reservoirpy", "x", ">="),
+        row("reservoirpy 0.4 tick, dense W (our model)", "reservoirpy600_dense_tick_us", "us"),
+        row("speed-up over dense reservoirpy (median ratio)", "speedup_vs_reservoirpy_dense", "x"),
         row("fit: harvest + ridge, 600 units, 30k steps", "fit_600_30k_s", "s"),
     ])

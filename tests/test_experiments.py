@@ -130,3 +130,23 @@ def test_bench_measures_every_headline(capsys):
     for key in ("sim_step_us", "teacher_step_us", "recna400_tick_us", "recna600_tick_us", "fit_600_30k_s"):
         assert m[key] == m[key] and m[key] != 0  # a number, not NaN
     assert "RECNA tick, 600 units" in format_report(m)
+
+
+def test_reproduce_rerun_gives_the_same_numbers(tmp_path):
+    from app.experiments.executors import local_pool
+    from app.experiments.plan import Plan
+    from app.experiments.reproduce import run_reproduce
+
+    tiny = Plan(learn_e1_steps=2000, learn_e3_steps=2000, demo_steps=1500, long_test_steps=800,
+                short_test_steps=500, networks=1, teacher_runs=1, e4_steps=800, seed=11)
+    with local_pool(2) as pool:
+        first = run_reproduce(tmp_path / "a", tiny, pool)
+        second = run_reproduce(tmp_path / "b", tiny, pool)
+
+    def numbers(results):
+        keep = {k: results[k] for k in ("e1_networks", "table3", "claims", "smoothness")}
+        keep["table4"] = {k: {m: v for m, v in results["table4"][k].items() if m not in ("seconds", "steps_per_second", "controller")}
+                          for k in ("INASY", "RECNA")}
+        return json.loads(json.dumps(keep, default=str))
+
+    assert numbers(first) == numbers(second)

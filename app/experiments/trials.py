@@ -102,6 +102,9 @@ def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
                                    probe_units=int(t.get("probe_units", 0)),
                                    drift_std=float(t.get("drift_std", 0.0)))
                    for t in tests]
+    label = f"{spec.get('config', 'custom')} network {index} (seed {seed})"
+    for result in results:
+        result["controller"] = out_path or label
     fitted["tests"] = results
     if not out_path:
         fitted["path"] = None

@@ -52,7 +52,11 @@ def test_enter_pauses_and_hides_the_lab(lab):
     t = core.total
     dash.frame()
     assert core.total == t                                  # paused while editing
-    assert panel._leave.visible and not panel._enter.visible
+    assert panel._leave.visible and not panel._enter.visible and panel._upload is not None
+    panel._discard.value = True                  # leave without using it: the run goes on as it was
+    wait_for(lambda: core.playing, what="resumed")
+    assert not panel.active and panel._upload is None and dash._robot.visible
+    assert core.sim.world.name == "E1"
 
 
 def test_every_tool_adds_what_it_should(lab):

@@ -49,6 +49,8 @@ HINTS = {
     "Target": "Click where a target goes (radius from Target radius).",
     "Start": "Click where the robot starts (heading from Start heading).",
 }
+IDLE = ("Draw obstacles, targets and the start in the scene, then use the world in the lab. "
+        "The lab pauses while you edit.")
 NUDGES = {"←": (-1, 0), "↓": (0, -1), "↑": (0, 1), "→": (1, 0)}
 SELECT = (255, 140, 0)
 DRAFT = (200, 40, 160)
@@ -133,6 +135,8 @@ class EditorPanel:
         self._overlay_nodes: list[Any] = []
         self._drawn_world: tuple | None = None
         self._drawn_overlay: tuple | None = None
+        self._upload = None
+        self._upload_order: float | None = None
         self._build_gui(folder)
         self._show_controls(False)
 
@@ -140,8 +144,7 @@ class EditorPanel:
     def _build_gui(self, folder) -> None:
         gui = self.server.gui
         with folder:
-            self._md = gui.add_markdown("Draw obstacles, targets and the start in the scene. "
-                                        "The lab pauses while you edit.")
+            self._md = gui.add_markdown(IDLE)
             self._enter = gui.add_button("Edit world", icon=viser.Icon.PENCIL)
             self._enter.on_click(self._cb(self._do_enter))
             self._tool = gui.add_button_group("Tool", TOOLS)
@@ -177,9 +180,8 @@ class EditorPanel:
             self._open_pick = gui.add_dropdown("Open from list", list(self.core.worlds))
             self._open = gui.add_button("Open", icon=viser.Icon.FOLDER_OPEN)
             self._open.on_click(self._cb(self._do_open))
-            self._upload = gui.add_upload_button("Open world file (.json)", icon=viser.Icon.UPLOAD,
-                                                 mime_type="application/json")
-            self._upload.on_upload(self._cb(self._do_upload))
+            self._folder = folder
+            self._upload = self._make_upload(inside=True)
             self._leave = gui.add_button("Use this world", icon=viser.Icon.PLAYER_PLAY)
             self._leave.on_click(self._cb(self._do_leave))
             self._discard = gui.add_button("Leave without using it")
@@ -187,12 +189,34 @@ class EditorPanel:
         self._edit_controls = [self._tool, self._hint, self._radius, self._heading, self._grid, self._finish,
                                self._undo_vertex, self._delete, self._step, self._nudge, self._undo, self._redo,
                                self._name, self._width, self._height, self._new, self._resize, self._save,
-                               self._open_pick, self._open, self._upload, self._leave, self._discard]
+                               self._open_pick, self._open, self._leave, self._discard]
+
+    def _make_upload(self, order: float | None = None, *, inside: bool = False):
+        def make():
+            return self.server.gui.add_upload_button("Open world file (.json)", icon=viser.Icon.UPLOAD,
+                                                     mime_type="application/json", order=order)
+        if inside:
+            upload = make()
+        else:
+            with self._folder:
+                upload = make()
+        upload.on_upload(self._cb(self._do_upload))
+        return upload
 
     def _show_controls(self, editing: bool) -> None:
         for h in self._edit_controls:
             h.visible = editing
         self._enter.visible = not editing
+        # viser 1.1.1's browser client ignores `visible` on upload buttons: the button exists
+        # only while editing (made again, at its place in the folder, for each session)
+        if self._upload is not None:
+            self._upload_order = self._upload.order
+            self._upload.remove()
+            self._upload = None
+        if editing:
+            self._upload = self._make_upload(self._upload_order)
+        else:
+            self._md.content = IDLE
 
     def _cb(self, fn):
         """A GUI callback: a refusal becomes a notification (never raised into viser's pool)."""
@@ -499,7 +523,7 @@ class EditorPanel:
         self.open_world(world, client)
 
     def _do_upload(self, event) -> None:
-        f = self._upload.value
+        f = event.target.value
         self.open_bytes(bytes(f.content), f.name, event.client)
 
     # ================================================================ viser events

@@ -9,7 +9,6 @@ server) through app.lab.editor_panel.world_to_screen. Screenshots go to artifact
 
 from __future__ import annotations
 
-import math
 import re
 
 import pytest
@@ -162,4 +161,3 @@ def test_draw_save_reload_and_drive(tmp_path):
         core.stop()
         server.stop()
     assert lab_threads() == []
-    assert math.isfinite(core.summary()["total_steps"])

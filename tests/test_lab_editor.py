@@ -13,7 +13,6 @@ viser = pytest.importorskip("viser")
 from app.lab.core import LabCore  # noqa: E402
 from app.lab.dashboard import Dashboard  # noqa: E402
 from app.lab.editor_panel import ground_point, screen_ray, world_to_screen  # noqa: E402
-from app.lab.store import LabStore  # noqa: E402
 from tests.lab_helpers import wait_for  # noqa: E402
 from worlds import WorldError, dumps_world, load_world, loads_world  # noqa: E402
 
@@ -207,6 +206,8 @@ def test_leaving_switches_the_lab_to_the_edited_world_and_resumes(lab):
     core, dash, panel = lab
     panel._enter.value = True
     _new(panel)
+    panel._name.value = ""                       # while typing: ignored, not refused
+    assert panel.editor.world.name == "E1-edited" and not _refused(panel, 0)
     panel._name.value = "my arena"
     panel._tool.value = "Rectangle"
     panel.click_at(100, 100)

@@ -462,6 +462,8 @@ class EditorPanel:
             if not self.active:
                 return
             name = self._name.value
+            if not name.strip():
+                return             # mid-typing: the name is applied once it is not empty
             if name != self.editor.world.name:
                 if not self._edit(event, lambda e: e.rename(name)):
                     self._name.value = self.editor.world.name

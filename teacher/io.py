@@ -67,6 +67,7 @@ def load_teacher(path: str | os.PathLike, *, rng: np.random.Generator) -> Inasy:
         # Files written before these parameters existed behaved as if they were off.
         stored.setdefault("aversive_bearing_input", False)
         stored.setdefault("appetitive_blend", 0.0)
+        stored.setdefault("aversive_side_free_space", False)
         params = InasyParams.from_dict(stored)
     except (TypeError, ValueError) as exc:
         raise TeacherFileError(f"{name}: bad params: {exc}") from None

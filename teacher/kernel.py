@@ -66,6 +66,8 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     bearing_h = p[16] > 0.0
     ap_reflex = p[17]
     ap_blend = p[18]
+    side_free = p[19] > 0.0
+    hysteresis = p[20]
 
     # Conditioned stimuli: proximity on blue rays (aversive), yellow rays (appetitive), traces.
     for k in range(n):
@@ -136,7 +138,25 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     # go straight with a slow drift.
     if sum_av > 0.0:
         b = bear_av / sum_av
-        if abs(b) >= frontal:
+        if side_free:
+            left = 0.0
+            right = 0.0
+            for k in range(n):
+                if angles[k] > 0.0:
+                    left += dist[k]
+                elif angles[k] < 0.0:
+                    right += dist[k]
+            if st[ST_IN_CONTACT] > 0.0:
+                # The innate reflex: in contact, turn away from the contact point.
+                if st[ST_SIDE] == 0.0:
+                    st[ST_SIDE] = -1.0 if st[ST_CONTACT_BEARING] > 0.0 else 1.0
+            elif st[ST_SIDE] == 0.0:
+                st[ST_SIDE] = 1.0 if left >= right else -1.0
+            elif st[ST_SIDE] > 0.0 and right > left + hysteresis:
+                st[ST_SIDE] = -1.0
+            elif st[ST_SIDE] < 0.0 and left > right + hysteresis:
+                st[ST_SIDE] = 1.0
+        elif abs(b) >= frontal:
             st[ST_SIDE] = -1.0 if b > 0.0 else 1.0
         elif st[ST_SIDE] == 0.0:
             left = 0.0

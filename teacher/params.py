@@ -87,6 +87,20 @@ class InasyParams:
             while keeping its margin from the wall (E3 captures / collisions with the other
             defaults: 0 -> 159 / 0, 231 / 13, 254 / 27; 0.5 -> 229 / 0, 286 / 8, 276 / 9;
             1.0 loses attraction in some runs; ``docs/teacher.md``).
+        aversive_side_free_space: choose the side of every aversive turn (not only of frontal
+            ties) by the free space the distance sensors see: left if the left rays' distances
+            add up to at least the right rays'; an episode's side switches only when the other
+            side is freer by more than ``side_hysteresis`` (in summed normalised distance). In
+            contact (the innate reflex to a collision) the turn is away from the contact point.
+            Off by default: over learning seeds 1-7 (E1 30k and E3 50k steps of learning, 100k-step
+            tests) the teacher collided more in E1 with it (mean 14.3 against 6.1) and captured
+            a little less in E3 (193 against 214), while its E3 student (RECNA1, 30k-step demo,
+            30k-step test with a 1-degree drift) collided a little less per capture (0.51
+            against 0.65); ``docs/teacher.md``. The turn's size still follows the
+            threat's bearing. A side that is a plain function of the current readings is one an
+            imitating student can learn; a side taken from the noisy threat bearing flipped
+            within episodes (in corners after a capture the teacher turned -15 then +15 degrees),
+            and a student that averages the two goes straight into the wall.
     """
 
     n_rays: int = 17
@@ -110,6 +124,8 @@ class InasyParams:
     aversive_bearing_input: bool = True
     appetitive_reflex_dist: float = 0.0
     appetitive_blend: float = 0.5
+    aversive_side_free_space: bool = False
+    side_hysteresis: float = 0.5
 
     def __post_init__(self):
         if self.n_rays < 1 or self.field < 0:
@@ -121,6 +137,8 @@ class InasyParams:
                      "aversive_turn_deg", "frontal_deg", "appetitive_gain"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if self.side_hysteresis < 0:
+            raise ValueError(f"side_hysteresis must be >= 0, got {self.side_hysteresis}")
         for name in ("trace_av", "trace_ap", "aversive_floor", "appetitive_reflex_dist", "appetitive_blend"):
             if not 0 <= getattr(self, name) <= 1:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
@@ -149,4 +167,5 @@ class InasyParams:
                          self.aversive_floor, self.frontal_deg, self.appetitive_gain,
                          self.drift_std_deg, self.drift_tau, self.max_turn_deg,
                          float(self.aversive_bearing_input), self.appetitive_reflex_dist,
-                         self.appetitive_blend], dtype=np.float64)
+                         self.appetitive_blend, float(self.aversive_side_free_space),
+                         self.side_hysteresis], dtype=np.float64)

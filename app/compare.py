@@ -53,3 +53,15 @@ def reappearance_delays(respawn_steps: list[int], capture_steps: list[int]) -> d
             missed += 1
     return {"reappearances": len(respawn_steps), "captured_after": len(delays), "not_yet_captured": missed,
             "mean_steps_to_capture": float(np.mean(delays)) if delays else None, "delays": delays}
+
+
+def collisions_after_captures(collision_steps: list[int], capture_steps: list[int], window: int = 20) -> int:
+    """How many collisions came within ``window`` steps after a capture (E3's corner targets:
+    the turn away from the walls behind a target once it is gone)."""
+    captures = np.sort(np.asarray(capture_steps, dtype=np.int64))
+    count = 0
+    for c in collision_steps:
+        i = int(np.searchsorted(captures, c, side="right"))
+        if i > 0 and c - captures[i - 1] <= window:
+            count += 1
+    return count

@@ -39,7 +39,7 @@ def _load_recna(path: Path, meta: dict, rng: np.random.Generator) -> Controller:
     if esn.input_dim != 34:
         raise ControllerFileError(f"{path}: a RECNA model needs 34 inputs (17 distances, 17 colours), "
                                   f"this one has {esn.input_dim}")
-    return RecnaController(esn, name=f"RECNA ({path.name})")
+    return RecnaController(esn, name=f"RECNA ({path.name})", rng=rng)
 
 
 LOADERS: dict[str, ControllerLoader] = {

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sim import Events, Observation
+
+_DRAWS = 4096  # normals drawn per refill of the drift buffer
 
 
 class RecnaController:
@@ -13,17 +17,34 @@ class RecnaController:
     Each step the input ``u`` is the 17 sensed distances then the 17 colours (as the teacher
     saw them while it was recorded); the output, the readout ``y = W_out x + b_out``, is the
     turn in degrees, clipped to ``[-max_turn, +max_turn]``. Implements :class:`sim.Controller`.
+
+    Optional exploration drift (off by default, ``drift_std_deg = 0``): an Ornstein-Uhlenbeck
+    process ``d(t) = d(t-1) (1 - 1/tau) + std sqrt(2/tau) xi(t)`` (stationary standard deviation
+    ``std``) added to the turn before clipping, like the teacher's wander. A deterministic
+    student cannot imitate the teacher's random drift (the regression averages it away), and
+    without it the student can settle into a loop that never passes some targets.
     """
 
-    def __init__(self, esn, *, name: str = "RECNA", max_turn: float = 15.0):
+    def __init__(self, esn, *, name: str = "RECNA", max_turn: float = 15.0,
+                 drift_std_deg: float = 0.0, drift_tau: float = 50.0,
+                 rng: np.random.Generator | None = None):
         self.esn = esn
         self.name = name
         self.max_turn = float(max_turn)
         self._u = np.zeros(esn.input_dim, dtype=esn.dtype if hasattr(esn, "dtype") else np.float32)
         self._n = esn.input_dim // 2
+        if drift_tau < 1:
+            raise ValueError(f"drift_tau must be at least 1 step, got {drift_tau}")
+        self.drift_std_deg = float(drift_std_deg)
+        self.drift_tau = float(drift_tau)
+        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._drift = 0.0
+        self._xi = np.empty(0)
+        self._next = 0
 
     def reset(self) -> None:
         self.esn.reset()
+        self._drift = 0.0
 
     def act(self, observation: Observation, events: Events) -> float:
         u = self._u
@@ -31,7 +52,19 @@ class RecnaController:
         u[self._n:] = observation.colour
         y = self.esn.step(u)
         turn = float(y) if np.ndim(y) == 0 else float(y[0])
+        if self.drift_std_deg > 0:
+            turn += self._step_drift()
         return min(max(turn, -self.max_turn), self.max_turn)
+
+    def _step_drift(self) -> float:
+        if self._next >= self._xi.shape[0]:
+            self._xi = self._rng.standard_normal(_DRAWS)
+            self._next = 0
+        xi = self._xi[self._next]
+        self._next += 1
+        tau = self.drift_tau
+        self._drift = self._drift * (1.0 - 1.0 / tau) + self.drift_std_deg * math.sqrt(2.0 / tau) * xi
+        return self._drift
 
     @property
     def reservoir_state(self) -> np.ndarray:

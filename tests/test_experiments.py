@@ -150,3 +150,33 @@ def test_reproduce_rerun_gives_the_same_numbers(tmp_path):
         return json.loads(json.dumps(keep, default=str))
 
     assert numbers(first) == numbers(second)
+
+
+def test_collisions_after_captures_counts_only_the_window():
+    from app.compare import collisions_after_captures
+
+    assert collisions_after_captures([5, 30, 131, 500], [10, 120], window=20) == 2  # 30 and 131
+
+
+def test_recna_drift_is_off_by_default_and_seeded(tmp_path, reflex_demo):
+    from app.controllers import load_controller
+    from app.experiments.trials import fit_model
+
+    model = tmp_path / "m.npz"
+    fit_model(str(reflex_demo), {"config": "RECNA1", "size": 50}, seed=0, index=0, out_path=str(model))
+
+    def turns(drift, seed):
+        sim = Simulator(load_world("E1"))
+        sim_rng, ctrl_rng = run_generators(seed)
+        ctrl = load_controller(str(model), rng=ctrl_rng)
+        ctrl.drift_std_deg = drift
+        from app.episode import run_episode
+
+        return run_episode(sim, ctrl, 300, sim_rng, record=True).turns
+
+    plain = turns(0.0, 4)
+    np.testing.assert_array_equal(plain, turns(0.0, 4))
+    drifted = turns(2.0, 4)
+    np.testing.assert_array_equal(drifted, turns(2.0, 4))
+    assert not np.array_equal(plain, drifted)
+    assert np.all(np.abs(drifted) <= 15.0)

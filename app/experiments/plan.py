@@ -17,6 +17,8 @@ class Plan:
         networks: random reservoirs per configuration (paper: 10).
         teacher_runs: INASY runs of ``short_test_steps`` in E1 for the parity claim.
         e4_steps: the E4 run with the reappearing target.
+        student_drift_deg: the exploration drift (std, degrees) of the second RECNA run in E3
+            and E4; the report gives results without and with it (0 skips the second run).
         seed: the root seed every other seed derives from.
     """
 
@@ -28,6 +30,7 @@ class Plan:
     networks: int = 10
     teacher_runs: int = 10
     e4_steps: int = 30_000
+    student_drift_deg: float = 1.0
     seed: int = 2009
 
     def to_dict(self) -> dict:

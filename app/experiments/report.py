@@ -55,18 +55,29 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
     lines.append(f"| INASY (E1 teacher) | {_ms(t3['INASY']['e2_collisions'])} | - | - | - | - |")
     t4 = results["table4"]
     lines += ["", f"## Table 4: E3, {p['long_test_steps']} steps", "",
-              "| controller | collisions | paper | captures | paper |", "|---|---|---|---|---|"]
-    for name in ("INASY", "RECNA"):
-        lines.append(f"| {name} | {t4[name]['collisions']} | {PAPER['table4'][name]['collisions']} | "
-                     f"{t4[name]['captures']} | {PAPER['table4'][name]['captures']} |")
+              "| controller | collisions | paper | captures | paper | collisions within 20 steps after a capture |",
+              "|---|---|---|---|---|---|"]
+    drift = p.get("student_drift_deg", 0)
+    labels = {"INASY": "INASY", "RECNA": "RECNA (RECNA1)", "RECNA_drift": f"RECNA + {drift:g} deg drift"}
+    for name in ("INASY", "RECNA", "RECNA_drift"):
+        if name not in t4:
+            continue
+        paper = PAPER["table4"].get(name, {"collisions": "-", "captures": "-"})
+        lines.append(f"| {labels[name]} | {t4[name]['collisions']} | {paper['collisions']} | "
+                     f"{t4[name]['captures']} | {paper['captures']} | {t4[name].get('collisions_after_captures', '-')} |")
+    lines += ["", "RECNA has no randomness of its own; the teacher explores with a small random drift that a "
+                  "regression cannot imitate (it averages it away). The second RECNA row adds such a drift "
+                  "(an Ornstein-Uhlenbeck wander, time constant 50 steps) to RECNA's output."]
     e4 = results["e4"]
     lines += ["", f"## E4: the reappearing target ({p['e4_steps']} steps; controllers from E3)", "",
               "| controller | captures | reappearances | mean steps from reappearance to capture | collisions |",
               "|---|---|---|---|---|"]
-    for name in ("RECNA", "INASY"):
+    for name in ("RECNA", "RECNA_drift", "INASY"):
+        if name not in e4:
+            continue
         row = e4[name]
         mean = "-" if row["mean_steps_to_capture"] is None else f"{row['mean_steps_to_capture']:.0f}"
-        lines.append(f"| {name} | {row['captures']} | {row['reappearances']} | {mean} | {row['collisions']} |")
+        lines.append(f"| {labels[name]} | {row['captures']} | {row['reappearances']} | {mean} | {row['collisions']} |")
     lines += ["", f"Reservoir units plotted in Fig. 6: {e4['units']}.", ""]
     prep = results["prepare"]
     lines += ["## Teachers and demonstrations", "", "| world | learning steps | learning s | demo steps | demo collisions | demo captures |",

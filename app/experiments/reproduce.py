@@ -16,7 +16,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from app.compare import reappearance_delays
+from app.compare import collisions_after_captures, reappearance_delays
 from app.experiments.plan import Plan
 from app.experiments.prepare import teach_and_record
 from app.experiments.trials import fit_and_test, drive_trial
@@ -66,10 +66,15 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
             jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, {"config": config},
                                                        seed=seeds["nets"], index=k, tests=tests)
     jobs["inasy_e3_long"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed, record=True)
-    jobs["recna_e3"] = executor.submit(
-        fit_and_test, d3, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
-        tests=[{"world": "E3", "steps": long_, "seed": test_seed, "record": True, "teacher": t3},
-               {"world": "E4", "steps": plan.e4_steps, "seed": test_seed, "record": True, "probe_units": 7}])
+    for key, drift in (("recna_e3", 0.0), ("recna_e3_drift", plan.student_drift_deg)):
+        if key == "recna_e3_drift" and drift <= 0:
+            continue
+        jobs[key] = executor.submit(
+            fit_and_test, d3, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
+            tests=[{"world": "E3", "steps": long_, "seed": test_seed, "record": True, "teacher": t3,
+                    "drift_std": drift},
+                   {"world": "E4", "steps": plan.e4_steps, "seed": test_seed, "record": True,
+                    "probe_units": 7, "drift_std": drift}])
     jobs["inasy_e4"] = executor.submit(drive_trial, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
 
     names = {fut: name for name, fut in jobs.items()}
@@ -147,6 +152,8 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
     inasy_e4 = done["inasy_e4"]
     traces["fig5_recna_e3_poses"] = recna_e3["poses"][:plan.short_test_steps]
     traces["fig5_inasy_e3_poses"] = inasy_e3["poses"][:plan.short_test_steps]
+    for run in (inasy_e3, recna_e3):
+        run["collisions_after_captures"] = collisions_after_captures(run["collision_steps"], run["capture_steps"])
     r["table4"] = {"INASY": _strip(inasy_e3), "RECNA": _strip(recna_e3),
                    "RECNA_fit": {k: v for k, v in done["recna_e3"].items() if k != "tests"}}
     traces["fig6_recna_e4_poses"] = recna_e4["poses"]
@@ -157,6 +164,12 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
     r["e4"] = {"RECNA": {**_strip(recna_e4), **reappearance_delays(recna_e4["respawn_steps"], recna_e4["capture_steps"])},
                "INASY": {**_strip(inasy_e4), **reappearance_delays(inasy_e4["respawn_steps"], inasy_e4["capture_steps"])},
                "units": recna_e4["units"]}
+    if "recna_e3_drift" in done:
+        drift_e3, drift_e4 = done["recna_e3_drift"]["tests"]
+        drift_e3["collisions_after_captures"] = collisions_after_captures(drift_e3["collision_steps"], drift_e3["capture_steps"])
+        r["table4"]["RECNA_drift"] = _strip(drift_e3)
+        r["e4"]["RECNA_drift"] = {**_strip(drift_e4), **reappearance_delays(drift_e4["respawn_steps"], drift_e4["capture_steps"])}
+        traces["fig5_recna_drift_e3_poses"] = drift_e3["poses"][:plan.short_test_steps]
     r["claims"] = judge(r)
     return r, traces
 
@@ -187,21 +200,30 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
         m = t3[config]["e2_collisions"]["mean"]
         claim(f"E2: {config} mean collisions per short test", f"{m:.2f}", f"<= {req[config]}",
               f"<= {goal[config]}", m <= req[config], m <= goal[config])
-    inasy3, recna3 = r["table4"]["INASY"], r["table4"]["RECNA"]
-    cap_ratio = recna3["captures"] / inasy3["captures"] if inasy3["captures"] else 0.0
-    claim("E3: RECNA captures vs INASY", f"{recna3['captures']} vs {inasy3['captures']} ({cap_ratio:.0%})",
-          ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9)
-    claim("E3: RECNA collisions vs INASY", f"{recna3['collisions']} vs {inasy3['collisions']}",
-          "<= 2 x INASY", "<= INASY", recna3["collisions"] <= 2 * max(inasy3["collisions"], 0),
-          recna3["collisions"] <= inasy3["collisions"])
+    for label, key in (("RECNA", "RECNA"), ("RECNA with drift", "RECNA_drift")):
+        if key in r["table4"]:
+            _e3_claims(claim, label, r["table4"]["INASY"], r["table4"][key])
     s = r["smoothness"]
     if s["INASY"] is not None and s["RECNA1"] is not None:
         claim("Smoothness: RECNA1 roughness vs INASY (deg/step)", f"{s['RECNA1']:.3f} vs {s['INASY']:.3f}",
               "below INASY", "half of INASY", s["RECNA1"] < s["INASY"], s["RECNA1"] <= 0.5 * s["INASY"])
-    e4 = r["e4"]["RECNA"]
-    claim("E4: RECNA (trained in E3) reaches the reappearing target",
-          f"{e4['captures']} captures, {e4['reappearances']} reappearances, mean "
-          f"{'-' if e4['mean_steps_to_capture'] is None else round(e4['mean_steps_to_capture'])} steps to capture",
-          ">= 1 capture", "every reappearance captured", e4["captures"] >= 1,
-          e4["reappearances"] > 0 and e4["not_yet_captured"] == 0)
+    for label, key in (("RECNA", "RECNA"), ("RECNA with drift", "RECNA_drift")):
+        if key in r["e4"]:
+            e4 = r["e4"][key]
+            mean = e4["mean_steps_to_capture"]
+            claim(f"E4: {label} (trained in E3) reaches the reappearing target",
+                  f"{e4['captures']} captures, {e4['reappearances']} reappearances, mean "
+                  f"{'-' if mean is None else round(mean)} steps to capture",
+                  ">= 1 capture", "every reappearance captured", e4["captures"] >= 1,
+                  e4["reappearances"] > 0 and e4["not_yet_captured"] == 0)
     return claims
+
+
+def _e3_claims(claim, label: str, inasy3: dict, recna3: dict) -> None:
+    cap_ratio = recna3["captures"] / inasy3["captures"] if inasy3["captures"] else float(recna3["captures"] > 0)
+    claim(f"E3: {label} captures vs INASY", f"{recna3['captures']} vs {inasy3['captures']}"
+          + (f" ({cap_ratio:.0%})" if inasy3["captures"] else " (INASY captured nothing)"),
+          ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9)
+    claim(f"E3: {label} collisions vs INASY", f"{recna3['collisions']} vs {inasy3['collisions']}",
+          "<= 2 x INASY", "<= INASY", recna3["collisions"] <= 2 * max(inasy3["collisions"], 0),
+          recna3["collisions"] <= inasy3["collisions"])

@@ -60,8 +60,10 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
     sim = Simulator(load_world(world))
     sim_rng, ctrl_rng = run_generators(seed)
     ctrl = load_controller(controller, rng=ctrl_rng)
-    if drift_std > 0 and hasattr(ctrl, "drift_std"):
-        ctrl.drift_std = drift_std
+    if drift_std > 0:
+        if not hasattr(ctrl, "drift_std_deg"):
+            raise ValueError(f"{controller}: this controller has no exploration drift to set")
+        ctrl.drift_std_deg = drift_std
     watchers = []
     shadow = None
     if teacher_for_comparison:
@@ -75,7 +77,8 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
     result = run_episode(sim, ctrl, steps, sim_rng, watchers=watchers,
                          record=record or shadow is not None)
     out: dict[str, Any] = {"world": world, "controller": controller, "seed": seed, **result.summary(),
-                           "capture_steps": result.capture_steps, "respawn_steps": result.respawn_steps}
+                           "capture_steps": result.capture_steps, "respawn_steps": result.respawn_steps,
+                           "collision_steps": result.collision_steps}
     if record:
         out["poses"] = result.poses.astype(np.float32)
         out["turns"] = result.turns.astype(np.float32)

@@ -68,6 +68,7 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     ap_blend = p[18]
     side_free = p[19] > 0.0
     hysteresis = p[20]
+    handedness = p[21]
 
     # Conditioned stimuli: proximity on blue rays (aversive), yellow rays (appetitive), traces.
     for k in range(n):
@@ -150,12 +151,14 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
                 # The innate reflex: in contact, turn away from the contact point.
                 if st[ST_SIDE] == 0.0:
                     st[ST_SIDE] = -1.0 if st[ST_CONTACT_BEARING] > 0.0 else 1.0
-            elif st[ST_SIDE] == 0.0:
-                st[ST_SIDE] = 1.0 if left >= right else -1.0
-            elif st[ST_SIDE] > 0.0 and right > left + hysteresis:
-                st[ST_SIDE] = -1.0
-            elif st[ST_SIDE] < 0.0 and left > right + hysteresis:
-                st[ST_SIDE] = 1.0
+            else:
+                left += handedness
+                if st[ST_SIDE] == 0.0:
+                    st[ST_SIDE] = 1.0 if left >= right else -1.0
+                elif st[ST_SIDE] > 0.0 and right > left + hysteresis:
+                    st[ST_SIDE] = -1.0
+                elif st[ST_SIDE] < 0.0 and left > right + hysteresis:
+                    st[ST_SIDE] = 1.0
         elif abs(b) >= frontal:
             st[ST_SIDE] = -1.0 if b > 0.0 else 1.0
         elif st[ST_SIDE] == 0.0:

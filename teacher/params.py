@@ -101,6 +101,12 @@ class InasyParams:
             imitating student can learn; a side taken from the noisy threat bearing flipped
             within episodes (in corners after a capture the teacher turned -15 then +15 degrees),
             and a student that averages the two goes straight into the wall.
+        aversive_handedness: with the free-space rule, a preference for turning left: the left
+            side counts this much more free space (summed normalised distance; the 8 rays of a
+            side add up to at most 8). Facing a wall square on, both turns are right and the
+            teacher's choice between them is a coin toss that a regression student can only
+            average (to going straight, into the wall); a preferred side makes the choice a
+            function of what the robot sees.
     """
 
     n_rays: int = 17
@@ -126,6 +132,7 @@ class InasyParams:
     appetitive_blend: float = 0.5
     aversive_side_free_space: bool = False
     side_hysteresis: float = 0.5
+    aversive_handedness: float = 0.0
 
     def __post_init__(self):
         if self.n_rays < 1 or self.field < 0:
@@ -137,8 +144,8 @@ class InasyParams:
                      "aversive_turn_deg", "frontal_deg", "appetitive_gain"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if self.side_hysteresis < 0:
-            raise ValueError(f"side_hysteresis must be >= 0, got {self.side_hysteresis}")
+        if self.side_hysteresis < 0 or self.aversive_handedness < 0:
+            raise ValueError("side_hysteresis and aversive_handedness must be >= 0")
         for name in ("trace_av", "trace_ap", "aversive_floor", "appetitive_reflex_dist", "appetitive_blend"):
             if not 0 <= getattr(self, name) <= 1:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
@@ -168,4 +175,4 @@ class InasyParams:
                          self.drift_std_deg, self.drift_tau, self.max_turn_deg,
                          float(self.aversive_bearing_input), self.appetitive_reflex_dist,
                          self.appetitive_blend, float(self.aversive_side_free_space),
-                         self.side_hysteresis], dtype=np.float64)
+                         self.side_hysteresis, self.aversive_handedness], dtype=np.float64)

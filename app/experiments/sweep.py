@@ -8,7 +8,8 @@ A spec is JSON or TOML::
      "runs": [{"config": "RECNA3"}],   # extra single configurations (optional)
      "networks": 3,                    # random reservoirs (indices 0..n-1) per configuration
      "seed": 0,
-     "tests": [{"world": "E2", "steps": 10000, "seed": 1}]}
+     "tests": [{"world": "E2", "steps": 10000, "seed": 1},
+               {"world": "E3", "steps": 10000, "seed": 1, "drift_std": 1.0}]}  # drift: RECNA's optional wander
 
 Keys of a configuration: ``config`` (a preset), ``size``, ``pools`` (list of [fraction, leak]),
 ``spectral_radius``, ``input_scaling``, ``bias_scaling``, ``form``, ``dtype``, ``ridge``,
@@ -33,7 +34,7 @@ from worlds.fileio import atomic_write_bytes
 CONFIG_KEYS = ("config", "size", "pools", "spectral_radius", "input_scaling", "bias_scaling", "form",
                "dtype", "ridge", "washout", "state_noise")
 SPEC_KEYS = ("demo", "grid", "runs", "networks", "seed", "tests")
-TEST_KEYS = ("world", "steps", "seed")
+TEST_KEYS = ("world", "steps", "seed", "drift_std")
 
 
 def load_spec(path: str | Path) -> dict[str, Any]:
@@ -107,7 +108,8 @@ def run_sweep(spec: dict[str, Any], demo: str, executor: Executor, *,
               progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
     """One row per (configuration, network index, test)."""
     seed = int(spec.get("seed", 0))
-    tests = [{"world": t["world"], "steps": int(t["steps"]), "seed": int(t.get("seed", 1))} for t in spec["tests"]]
+    tests = [{"world": t["world"], "steps": int(t["steps"]), "seed": int(t.get("seed", 1)),
+              "drift_std": float(t.get("drift_std", 0.0))} for t in spec["tests"]]
     futures = {}
     for c, cfg in enumerate(expand(spec)):
         for index in range(int(spec.get("networks", 1))):
@@ -121,6 +123,7 @@ def run_sweep(spec: dict[str, Any], demo: str, executor: Executor, *,
             rows.append({"config_id": c, **{k: json.dumps(v) if isinstance(v, list) else v for k, v in cfg.items()},
                          "index": index, "nmse": result["nmse"], "fit_seconds": round(result["fit_seconds"], 3),
                          "world": t["world"], "steps": t["steps"], "test_seed": t["seed"],
+                         "drift_std": t.get("drift_std", 0.0),
                          "collisions": t["collisions"], "captures": t["captures"], "coverage": t["coverage"],
                          "roughness": t.get("roughness")})
         if progress:

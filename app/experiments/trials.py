@@ -76,7 +76,8 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
         watchers.append(probe)
     result = run_episode(sim, ctrl, steps, sim_rng, watchers=watchers,
                          record=record or shadow is not None)
-    out: dict[str, Any] = {"world": world, "controller": controller, "seed": seed, **result.summary(),
+    out: dict[str, Any] = {"world": world, "controller": controller, "seed": seed, "drift_std": drift_std,
+                           **result.summary(),
                            "capture_steps": result.capture_steps, "respawn_steps": result.respawn_steps,
                            "collision_steps": result.collision_steps}
     if record:

@@ -28,7 +28,16 @@ REQUIRED_META = ("format", "version", "input_dim", "size", "pools", "spectral_ra
 class ReservoirFileError(ValueError):
     """A file that is not a valid reservoir model; the message names the file and the problem."""
 
-    def __init__(self, path: str | os.PathLike, problem: str) -> None:
+    def _new_file_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_FILE_MODE = _new_file_mode()  # what open() gives a new file (a NamedTemporaryFile is 0o600)
+
+
+def __init__(self, path: str | os.PathLike, problem: str) -> None:
         self.path = os.fspath(path)
         self.problem = " ".join(str(problem).split())
         super().__init__(f"{self.path}: {self.problem}")
@@ -49,6 +58,7 @@ def write_model(path: str | os.PathLike, arrays: dict[str, np.ndarray], meta: di
             np.savez(handle, **payload)
             handle.flush()
             os.fsync(handle.fileno())
+        os.chmod(handle.name, _FILE_MODE)
         os.replace(handle.name, path)
     except BaseException:
         try:

@@ -79,10 +79,14 @@ def draw_all(out: Path, traces: dict[str, np.ndarray]) -> list[str]:
     _save(fig, out / "fig4_e2_trajectory.png")
     names.append("fig4_e2_trajectory.png")
 
-    fig, ax = plt.subplots(figsize=(10, 4))
-    draw_world(ax, "E3")
-    _trajectory(ax, traces["fig5_recna_e3_poses"])
-    ax.set_title(f"RECNA trained in E3: {len(traces['fig5_recna_e3_poses'])} steps")
+    panels = [("fig5_recna_e3_poses", "RECNA trained in E3"), ("fig5_recna_drift_e3_poses", "RECNA with drift"),
+              ("fig5_inasy_e3_poses", "INASY")]
+    panels = [(k, t) for k, t in panels if k in traces]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 4 * len(panels)))
+    for ax, (key, title) in zip(np.atleast_1d(axes), panels):
+        draw_world(ax, "E3")
+        _trajectory(ax, traces[key])
+        ax.set_title(f"{title}: {len(traces[key])} steps in E3")
     _save(fig, out / "fig5_e3_trajectory.png")
     names.append("fig5_e3_trajectory.png")
 

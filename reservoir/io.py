@@ -25,10 +25,7 @@ REQUIRED_META = ("format", "version", "input_dim", "size", "pools", "spectral_ra
                  "seed", "index", "scalar_output")
 
 
-class ReservoirFileError(ValueError):
-    """A file that is not a valid reservoir model; the message names the file and the problem."""
-
-    def _new_file_mode() -> int:
+def _new_file_mode() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return 0o666 & ~mask
@@ -37,7 +34,10 @@ class ReservoirFileError(ValueError):
 _FILE_MODE = _new_file_mode()  # what open() gives a new file (a NamedTemporaryFile is 0o600)
 
 
-def __init__(self, path: str | os.PathLike, problem: str) -> None:
+class ReservoirFileError(ValueError):
+    """A file that is not a valid reservoir model; the message names the file and the problem."""
+
+    def __init__(self, path: str | os.PathLike, problem: str) -> None:
         self.path = os.fspath(path)
         self.problem = " ".join(str(problem).split())
         super().__init__(f"{self.path}: {self.problem}")

@@ -26,6 +26,9 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
     for c in results["claims"]:
         lines.append(f"| {c['claim']} | {c['measured']} | {c['required']} | {'yes' if c['required_held'] else '**no**'} "
                      f"| {c['goal']} | {'yes' if c['goal_held'] else 'no'} |")
+    findings = explain(results)
+    if findings:
+        lines += ["", "## Why some claims did not hold", ""] + [f"- {f}" for f in findings]
     e1 = results["e1_long"]
     lines += ["", "## 4.2, E1: collisions in the long test", "",
               f"| controller | collisions in {p['long_test_steps']} steps | paper (100,000 steps) | coverage | roughness (deg/step) |",
@@ -90,6 +93,39 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
     else:
         lines += ["", "Figures were not drawn: install the `plots` extra (matplotlib)."]
     return "\n".join(lines) + "\n"
+
+
+def explain(results: dict[str, Any]) -> list[str]:
+    """Plain statements of what the numbers show where a requirement failed."""
+    out = []
+    failed = {c["claim"] for c in results["claims"] if not c["required_held"]}
+    n = results["e1_networks"]
+    if any(c.startswith("E1") for c in failed) and n["INASY_runs"]["mean"] == 0:
+        long_ = results["e1_long"]
+        out.append(f"E1: INASY did not collide at all (0 in {len(n['INASY_runs']['values'])} short runs, "
+                   f"{long_['INASY']['collisions']} in the long test; the paper's INASY had 8 per 100,000 steps), "
+                   f"so a ratio to it holds only if RECNA1 never collides; RECNA1 had "
+                   f"{sum(n['RECNA1_networks']['values']):.0f} collisions over its {len(n['RECNA1_networks']['values'])} "
+                   f"networks and {long_['RECNA1']['collisions']} in the long test.")
+    t4 = results["table4"]
+    if "E3: RECNA captures vs INASY" in failed:
+        out.append(f"E3 without drift: RECNA covered {t4['RECNA']['coverage']:.0%} of E3 against INASY's "
+                   f"{t4['INASY']['coverage']:.0%}: a deterministic student settles into loops (Fig. 5) that pass "
+                   "few of the corner targets; the teacher's random wander, which keeps it out of such loops, is "
+                   "noise to a regression and is averaged away.")
+    for key, label in (("RECNA", "RECNA"), ("RECNA_drift", "RECNA with drift")):
+        row = t4.get(key)
+        if row and f"E3: {label} collisions vs INASY" in failed and row["collisions"]:
+            out.append(f"E3, {label}: {row.get('collisions_after_captures', 0)} of its {row['collisions']} collisions "
+                       "came within 20 steps after a capture (INASY: "
+                       f"{t4['INASY'].get('collisions_after_captures', 0)}). Facing the walls behind a vanished corner "
+                       "target, the teacher turns hard to one side or the other depending on a noisy bearing; the "
+                       "student learns the average of the two turns, close to straight on (docs/teacher.md).")
+    e4 = results["e4"]
+    if "E4: RECNA (trained in E3) reaches the reappearing target" in failed:
+        out.append(f"E4 without drift: RECNA never reached the target (coverage {e4['RECNA']['coverage']:.0%}): "
+                   "the same loops as in E3.")
+    return out
 
 
 def write_report(out: Path, results: dict[str, Any], traces: dict[str, np.ndarray]) -> None:

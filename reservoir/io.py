@@ -83,6 +83,9 @@ def read_model(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict[str
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(2, "No such file or directory", path)
+    with open(path, "rb") as f:
+        if f.read(4) != b"PK\x03\x04":
+            raise ReservoirFileError(path, "not an .npz file (no zip archive header)")
     try:
         loaded = np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:

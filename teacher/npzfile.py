@@ -40,6 +40,13 @@ def read_npz(path: str | os.PathLike, error: type[ValueError]) -> tuple[dict[str
     if path.is_dir():
         raise error(f"{name}: is a folder, not a file")
     try:
+        with open(path, "rb") as f:
+            magic = f.read(4)
+    except OSError as exc:
+        raise error(f"{name}: cannot be read ({exc.strerror or exc})") from None
+    if magic != b"PK\x03\x04":
+        raise error(f"{name}: not an .npz file (no zip archive header)")
+    try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
     except zipfile.BadZipFile as exc:

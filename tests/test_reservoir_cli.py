@@ -16,9 +16,11 @@ def write_demo(path, *, steps: int = 600, seed: int = 0, **changes) -> str:
     rng = np.random.default_rng(seed)
     inputs = rng.random((steps, 34)).astype(np.float32)
     turn = (15 * np.tanh(3 * (inputs[:, 8] - inputs[:, 9]))).astype(np.float32)
-    entries = {"inputs": inputs, "turn": turn, "pose": np.zeros((steps, 3), np.float32),
+    meta = {"format": "recna-demo", "format_version": 1, "world": "E1", "teacher": "synthetic",
+            "steps": steps}
+    entries = {"inputs": inputs, "turn": turn, "pose": np.zeros((steps, 3)),
                "collision": np.zeros(steps, bool), "capture": np.zeros(steps, bool),
-               "meta": np.array(json.dumps({"world": "E1", "teacher": "synthetic"}))}
+               "meta": np.array(json.dumps(meta))}
     for key, value in changes.items():
         if value is None:
             entries.pop(key)
@@ -64,13 +66,14 @@ def test_fit_json_and_overrides(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("make_demo, extra, message", [
-    (lambda p: write_demo(p, turn=None), [], "missing turn"),
-    (lambda p: write_demo(p, inputs=np.zeros((600, 33), np.float32)), [], r"inputs has shape \(600, 33\)"),
-    (lambda p: write_demo(p, turn=np.zeros(599, np.float32)), [], "turn has shape"),
-    (lambda p: write_demo(p, collision=np.zeros(600, np.int8)), [], "collision has dtype int8"),
-    (lambda p: write_demo(p, inputs=np.zeros((600, 34), np.int32)), [], "inputs has dtype int32"),
-    (lambda p: write_demo(p, meta=np.array("{oops")), [], "meta is not valid JSON"),
-    (lambda p: p.write_bytes(b"garbage") and str(p), [], "not a readable .npz"),
+    (lambda p: write_demo(p, turn=None), [], "missing array(s) turn"),
+    (lambda p: write_demo(p, inputs=np.zeros((600, 33), np.float32)), [], r"'inputs' must have shape \(T, 2n\)"),
+    (lambda p: write_demo(p, turn=np.zeros(599, np.float32)), [], "'turn' must be float32 of shape"),
+    (lambda p: write_demo(p, collision=np.zeros(600, np.int8)), [], "'collision' must be bool"),
+    (lambda p: write_demo(p, inputs=np.zeros((600, 34), np.int32)), [], "got int32"),
+    (lambda p: write_demo(p, meta=np.array("{oops")), [], "meta"),
+    (lambda p: p.write_bytes(b"garbage") and str(p), [], "not an .npz file"),
+    (lambda p: write_demo(p, inputs=np.zeros((600, 36), np.float32)), [], "a RECNA model takes 34"),
     (lambda p: write_demo(p), ["--washout", "600"], "not more than the washout 600"),
     (lambda p: write_demo(p), ["--pools", "0.5:0.1,0.4:1"], "sum to 1"),
     (lambda p: write_demo(p), ["--pools", "half"], "fraction:leak"),
@@ -93,7 +96,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, make_demo, extra, mes
 def test_missing_demo_file_exits_2(tmp_path, capsys):
     code = main(["fit", "--demo", str(tmp_path / "absent.npz"), "--out", str(tmp_path / "m.npz")])
     assert code == 2
-    assert "absent.npz: No such file or directory" in capsys.readouterr().err
+    assert "absent.npz: no such file" in capsys.readouterr().err
 
 
 def test_missing_output_folder_exits_2(tmp_path, capsys):

@@ -124,20 +124,27 @@ def test_truncated_file(model_path):
 def test_random_bytes(tmp_path):
     path = tmp_path / "noise.npz"
     path.write_bytes(np.random.default_rng(0).bytes(5000))
-    expect_error(path, "not a readable .npz")
+    expect_error(path, "not an .npz file")
 
 
 def test_empty_file(tmp_path):
     path = tmp_path / "empty.npz"
     path.write_bytes(b"")
-    expect_error(path, "not a readable .npz")
+    expect_error(path, "not an .npz file")
+
+
+def test_text_file_is_not_taken_for_a_pickle(tmp_path):
+    path = tmp_path / "notes.npz"
+    path.write_text("just some text\n")
+    error = expect_error(path, "not an .npz file")
+    assert "pickle" not in str(error)
 
 
 def test_single_npy_array(tmp_path):
     path = tmp_path / "array.npz"
     with open(path, "wb") as handle:
         np.save(handle, np.zeros(3))
-    expect_error(path, "single .npy")
+    expect_error(path, "not an .npz file")
 
 
 def test_damaged_member(model_path):

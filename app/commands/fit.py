@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
-import zipfile
 from typing import Any
 
 import numpy as np
 
+from app.demo import DemoFileError, load_demo
 from app.errors import UsageError
 from app.output import emit, progress as progress_bar
 from reservoir import ESN, PRESETS, ESNConfig, ReservoirFileError, format_pools, parse_pools
@@ -19,14 +18,6 @@ NAME = "fit"
 HELP = "Train a reservoir (RECNA1/2/3 or custom) on demonstration files and save the model (.npz)."
 
 INPUT_DIM = 34
-DEMO_KEYS = ("inputs", "turn", "pose", "collision", "capture", "meta")
-
-
-class DemoFileError(ValueError):
-    """A demonstration file that cannot be used for training; the message names the file."""
-
-    def __init__(self, path: str, problem: str) -> None:
-        super().__init__(f"{path}: {problem}")
 
 
 ERRORS = (ReservoirFileError, DemoFileError)
@@ -108,52 +99,10 @@ def _config_from_args(args: argparse.Namespace) -> ESNConfig:
 
 
 def read_demo(path: str, *, washout: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Read and validate a demonstration file; return (inputs (T, 34) float32, turn (T,) float32).
-
-    The file must hold ``inputs`` (T, 34), ``turn`` (T,), ``pose`` (T, 3) (floating point),
-    ``collision`` and ``capture`` (T,) bool, and ``meta`` (a JSON object as a string), with
-    T > ``washout``.
-    """
-    if not os.path.exists(path):
-        raise FileNotFoundError(2, "No such file or directory", path)
-    try:
-        loaded = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise DemoFileError(path, f"not a readable .npz file ({exc})") from None
-    if not isinstance(loaded, np.lib.npyio.NpzFile):
-        raise DemoFileError(path, "not an .npz archive (a single .npy array)")
-    with loaded:
-        missing = [key for key in DEMO_KEYS if key not in loaded.files]
-        if missing:
-            raise DemoFileError(path, f"not a demonstration: missing {', '.join(missing)}")
-        try:
-            data = {key: loaded[key] for key in DEMO_KEYS}
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise DemoFileError(path, f"damaged archive ({exc})") from None
-    inputs, turn = data["inputs"], data["turn"]
-    if inputs.ndim != 2 or inputs.shape[1] != INPUT_DIM:
-        raise DemoFileError(path, f"inputs has shape {inputs.shape}, expected (T, {INPUT_DIM})")
-    steps = inputs.shape[0]
-    expected = {"turn": (steps,), "pose": (steps, 3), "collision": (steps,), "capture": (steps,)}
-    for key, shape in expected.items():
-        if data[key].shape != shape:
-            raise DemoFileError(path, f"{key} has shape {data[key].shape}, expected {shape} (T = {steps})")
-    for key in ("inputs", "turn", "pose"):
-        if data[key].dtype.kind != "f":
-            raise DemoFileError(path, f"{key} has dtype {data[key].dtype}, expected floating point (float32)")
-        if not np.all(np.isfinite(data[key])):
-            raise DemoFileError(path, f"{key} contains NaN or infinite values")
-    for key in ("collision", "capture"):
-        if data[key].dtype != np.bool_:
-            raise DemoFileError(path, f"{key} has dtype {data[key].dtype}, expected bool")
-    meta = data["meta"]
-    if meta.shape != () or meta.dtype.kind != "U":
-        raise DemoFileError(path, "meta must be a JSON string")
-    try:
-        if not isinstance(json.loads(str(meta)), dict):
-            raise DemoFileError(path, "meta must be a JSON object")
-    except json.JSONDecodeError as exc:
-        raise DemoFileError(path, f"meta is not valid JSON ({exc.msg})") from None
-    if steps <= washout:
-        raise DemoFileError(path, f"{steps} steps, not more than the washout {washout}")
-    return inputs.astype(np.float32, copy=False), turn.astype(np.float32, copy=False)
+    """A demonstration's (inputs (T, 34) float32, turn (T,) float32), checked for training."""
+    demo = load_demo(path)
+    if demo.inputs.shape[1] != INPUT_DIM:
+        raise DemoFileError(f"{path}: inputs have {demo.inputs.shape[1]} columns, a RECNA model takes {INPUT_DIM}")
+    if demo.steps <= washout:
+        raise DemoFileError(f"{path}: {demo.steps} steps, not more than the washout {washout}")
+    return demo.inputs, demo.turn

@@ -72,22 +72,26 @@ def _serve(core, args) -> int:
     if args.host not in ("127.0.0.1", "localhost", "::1"):
         print(f"recna lab: warning: listening on {args.host}: anyone who can reach port {args.port} "
               "controls this lab (and can write to its data folder)", file=sys.stderr)
-    core.start()
-    server, dash = serve(core, host=args.host, port=args.port)
-    port = server.get_port()
-    host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
-    print(f"RECNA lab: http://{host}:{port}  (data: {core.store.root}; Ctrl-C to stop)", flush=True)
+    # Ctrl-C and SIGTERM only set an event, from the first moment on, so a signal at any point
+    # (even while the server starts) ends in the same orderly shutdown below.
     stop = threading.Event()
-    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    handlers = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    server = dash = None
     try:
+        core.start()
+        server, dash = serve(core, host=args.host, port=args.port)
+        port = server.get_port()
+        host = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
+        print(f"RECNA lab: http://{host}:{port}  (data: {core.store.root}; Ctrl-C to stop)", flush=True)
         while not stop.wait(0.5):
             pass
-    except KeyboardInterrupt:
-        pass
     finally:
-        signal.signal(signal.SIGTERM, previous)
-        dash.stop()
+        if dash is not None:
+            dash.stop()
         core.stop()
-        server.stop()
+        if server is not None:
+            server.stop()
+        for sig, previous in handlers.items():
+            signal.signal(sig, previous)
     print("RECNA lab: stopped", file=sys.stderr)
     return 0

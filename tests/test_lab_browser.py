@@ -99,6 +99,12 @@ def test_lab_in_a_browser(tmp_path):
             assert _blue_pixels(shot) > 5000
             snap = core.snapshot()
             assert np.isfinite(snap.plot_shadow[-20:]).all()
+            # A second tab sees the same lab: the same arena and the same driver.
+            other = ctx.new_page()
+            other.goto(f"http://127.0.0.1:{server.get_port()}")
+            other.get_by_text(f"driving: {core.driver_name}", exact=False).first.wait_for(timeout=20000)
+            other.wait_for_timeout(2000)
+            assert _blue_pixels(other.screenshot(path=str(ARTIFACTS / "lab-3-second-tab.png"))) > 5000
             ctx.close()
     finally:
         dash.stop()

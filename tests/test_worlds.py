@@ -472,3 +472,17 @@ def test_json_schema_matches_the_loader_keys():
     assert solid["properties"]["kind"]["enum"] + [tgt["properties"]["kind"]["const"]] == ["wall", "obstacle", "target"]
     assert schema["properties"]["schema"]["const"] == "recna-world"
     assert schema["properties"]["version"]["const"] == 1
+
+
+def test_collinear_polygon_is_reported_as_degenerate():
+    doc = json.loads(worlds.dumps_world(worlds.load_world("E1")))
+    doc["entities"][0]["geometry"]["coordinates"] = [[[10, 10], [20, 20], [30, 30], [10, 10]]]
+    with pytest.raises(worlds.WorldError, match=r"entities\[0\]\.geometry: degenerate polygon"):
+        worlds.parse_world(doc, "flat.json")
+
+
+def test_size_limit_counts_bytes_of_text():
+    text = '{"name": "' + "é" * (worlds.MAX_FILE_BYTES // 2 + 10) + '"}'  # fewer characters than bytes
+    assert len(text) < worlds.MAX_FILE_BYTES < len(text.encode())
+    with pytest.raises(worlds.WorldError, match="over the"):
+        worlds.loads_world(text, "big.json")

@@ -210,8 +210,9 @@ def parse_world(doc: Any, source: str = "<memory>") -> World:
 
 def loads_world(text: str | bytes, source: str = "<memory>") -> World:
     """Parse and validate a world from JSON text."""
-    if len(text) > MAX_FILE_BYTES:
-        raise WorldError(source, "", f"file is {len(text)} bytes, over the {MAX_FILE_BYTES} byte (2 MB) limit")
+    size = len(text) if isinstance(text, bytes) else len(text.encode("utf-8"))
+    if size > MAX_FILE_BYTES:
+        raise WorldError(source, "", f"file is {size} bytes, over the {MAX_FILE_BYTES} byte (2 MB) limit")
     if isinstance(text, bytes):
         try:
             text = text.decode("utf-8")

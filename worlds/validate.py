@@ -39,12 +39,26 @@ def check_entity(world: World, index: int) -> None:
                 raise WorldError(source, place, f"target overlaps the {other.kind} entities[{j}]")
         return
     geom = entity.shape()
+    if _collinear(geom):
+        raise WorldError(source, f"{place}.geometry", "degenerate polygon (zero area: its points lie on one line)")
     if not geom.is_valid:
         raise WorldError(source, f"{place}.geometry", f"invalid polygon: {explain_validity(geom).lower()}")
     if geom.area <= 0:
         raise WorldError(source, f"{place}.geometry", "degenerate polygon (zero area)")
     if not bounds.covers(geom):
         raise WorldError(source, f"{place}.geometry", f"{entity.kind} extends outside the bounds {list(world.bounds)}")
+
+
+def _collinear(geom) -> bool:
+    """All vertices on one line (or one point): a polygon with no area at all."""
+    import numpy as np
+
+    parts = getattr(geom, "geoms", [geom])
+    for poly in parts:
+        xy = np.asarray(poly.exterior.coords)
+        if np.linalg.matrix_rank(xy - xy.mean(axis=0), tol=1e-9) >= 2:
+            return False
+    return True
 
 
 def check_start(world: World) -> None:

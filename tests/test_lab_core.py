@@ -81,6 +81,13 @@ def test_record_fit_drive_and_reload(tmp_path):
         assert snap.driver == name
         assert np.isfinite(snap.plot_shadow[-50:]).all()        # INASY would ... is shown
         assert np.abs(snap.plot_units[:, -50:]).sum() > 0          # reservoir units move
+        core.set_recna_drift(2.0).result(5)                        # applies to the running driver
+        assert core._driver.drift_std_deg == 2.0
+        with pytest.raises(LabError):
+            core.set_recna_drift(-1)
+        core.drive_with(REFLEX).result(5)
+        core.drive_with(name).result(5)                            # and to a RECNA chosen later
+        assert core._driver.drift_std_deg == 2.0
         core.drive_with(REFLEX).result(5)
         assert core.snapshot().driver == REFLEX
         path = core.save_teacher("my teacher")

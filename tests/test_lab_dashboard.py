@@ -61,6 +61,8 @@ def test_buttons_drive_the_lab(lab):
     dash._drive_recna.value = True
     wait_for(lambda: core.driver_name in core.models, what="RECNA driving")
     wait_for(lambda: "NMSE" in dash._fit_md.content or dash.frame(), what="NMSE shown")
+    dash._recna_drift.value = 1.5
+    wait_for(lambda: getattr(core._driver, "drift_std_deg", None) == 1.5, what="RECNA drifting")
     dash._drive_reflex.value = True
     wait_for(lambda: core.driver_name == REFLEX, what="reflex driving")
     dash._drive_inasy.value = True

@@ -156,6 +156,7 @@ class LabCore:
         self._seeds = np.random.SeedSequence(self.seed)
         self._lock = threading.RLock()
         self._seed_lock = threading.Lock()
+        self.recna_drift_deg = 0.0
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -454,7 +455,7 @@ class LabCore:
             entry = self.models[name]
             from app.recna import RecnaController
 
-            driver = RecnaController(entry.esn, name=name)
+            driver = RecnaController(entry.esn, name=name, drift_std_deg=self.recna_drift_deg, rng=self._rng())
             driver.reset()
             shadow = self._frozen_teacher()
             shadow.reset()
@@ -528,6 +529,20 @@ class LabCore:
             raise LabError(f"the trail keeps 1 to {TRAIL_CAP} steps, got {steps}")
         def do():
             self.trail_steps = steps
+        return self.call(do)
+
+    def set_recna_drift(self, std_deg: float) -> Future:
+        """RECNA's exploration drift (std of its Ornstein-Uhlenbeck wander, degrees; 0: none).
+
+        Applies to the RECNA driver now and to every RECNA driver chosen later.
+        """
+        std_deg = float(std_deg)
+        if not 0.0 <= std_deg <= 15.0:
+            raise LabError(f"RECNA's drift is 0 to 15 degrees, got {std_deg:g}")
+        def do():
+            self.recna_drift_deg = std_deg
+            if hasattr(self._driver, "drift_std_deg"):
+                self._driver.drift_std_deg = std_deg
         return self.call(do)
 
     def drive_with(self, name: str) -> Future:

@@ -359,6 +359,11 @@ class Dashboard:
             self._readout = gui.add_dropdown("Readout", [NO_MODEL])
             self._drive_recna = gui.add_button("Drive with: RECNA")
             self._drive_recna.on_click(self._cb(self._drive_with_recna))
+            self._recna_drift = gui.add_number("RECNA drift (deg)", initial_value=self.core.recna_drift_deg,
+                                               min=0.0, max=15.0, step=0.5,
+                                               hint="a random wander added to RECNA's turn (0: none); "
+                                                    "without it RECNA can settle into loops")
+            self._recna_drift.on_update(self._cb(lambda e: self.core.set_recna_drift(float(self._recna_drift.value))))
             self._drive_reflex = gui.add_button("Drive with: reflex-only")
             self._drive_reflex.on_click(self._cb(lambda e: self.core.drive_with(REFLEX)))
 

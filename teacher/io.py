@@ -68,6 +68,8 @@ def load_teacher(path: str | os.PathLike, *, rng: np.random.Generator) -> Inasy:
         stored.setdefault("aversive_bearing_input", False)
         stored.setdefault("appetitive_blend", 0.0)
         stored.setdefault("aversive_side_free_space", False)
+        stored.setdefault("occluded_aversive", 0.0)
+        stored.setdefault("occluded_aversive_gate", 0.0)
         params = InasyParams.from_dict(stored)
     except (TypeError, ValueError) as exc:
         raise TeacherFileError(f"{name}: bad params: {exc}") from None

@@ -69,6 +69,8 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     side_free = p[19] > 0.0
     hysteresis = p[20]
     handedness = p[21]
+    occl = p[22]
+    occl_gate = p[23]
 
     # Conditioned stimuli: proximity on blue rays (aversive), yellow rays (appetitive), traces.
     for k in range(n):
@@ -83,6 +85,40 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
         work[E_AP, k] = s_ap if s_ap > e else e
         work[U_AV, k] = 0.0
         work[U_AP, k] = 0.0
+
+    if occl > 0.0:
+        # The walls a target occludes: a yellow ray takes ``occl`` x the aversive CS of the
+        # nearest blue rays on either side (their mean) -- only while attraction is active
+        # (the appetitive units' summed activity of the previous step at least ``occl_gate``;
+        # 0: always), so the walls behind a corner target count before it vanishes.
+        ap_prev = 0.0
+        for k in range(n):
+            ap_prev += work[C_AP, k]
+        if occl_gate <= 0.0 or ap_prev >= occl_gate:
+            for k in range(n):
+                if colour[k] <= 0.5:
+                    continue
+                a = -1.0
+                for q in range(k - 1, -1, -1):
+                    if colour[q] < -0.5:
+                        a = 1.0 - dist[q]
+                        break
+                bb = -1.0
+                for q in range(k + 1, n):
+                    if colour[q] < -0.5:
+                        bb = 1.0 - dist[q]
+                        break
+                v = 0.0
+                if a >= 0.0 and bb >= 0.0:
+                    v = 0.5 * (a + bb)
+                elif a >= 0.0:
+                    v = a
+                elif bb >= 0.0:
+                    v = bb
+                v *= occl
+                work[S_AV, k] = v
+                e = trace_av * work[E_AV, k]
+                work[E_AV, k] = v if v > e else e
 
     # Unconditioned stimuli: a collision (and the contact it starts, while the robot stays
     # blocked) on the contact sector; a capture on the target's sector.

@@ -107,6 +107,23 @@ class InasyParams:
             teacher's choice between them is a coin toss that a regression student can only
             average (to going straight, into the wall); a preferred side makes the choice a
             function of what the robot sees.
+        occluded_aversive: the walls a target hides. A target's yellow rays carry no aversive CS,
+            so a target in a corner hides the walls behind it until it vanishes, and the teacher
+            then starts a hard escape turn whose side is decided on a near-tie at that step (an
+            imitating student averages the two sides and drives into the corner). With this
+            g > 0 a yellow ray takes g x the aversive CS of the nearest blue rays on either side
+            (their mean), so the walls behind the target count during the approach. Off (0) by
+            default: measured on learning seeds 1-4 (docs/teacher.md, 2026-12-14 sections) it
+            did not make the E3 student meet the bar; ungated (gate 0) at g = 1 the teacher
+            learned to avoid corners and never conditioned attraction.
+        occluded_aversive_gate: apply ``occluded_aversive`` only while the appetitive units'
+            summed activity in the previous step is at least this (0: always). Any firing unit
+            has activity >= theta, so values in (0, theta] mean "while attraction fires", i.e.
+            only once the appetitive weights are conditioned. Measured with g = 1, gate 1:
+            teacher E3 collisions / captures per 100k 6 / 159, 4 / 295, 2 / 311, 5 / 134
+            (defaults 0 / 229, 8 / 286, 9 / 276, 2 / 167), E1 unchanged (no targets); the
+            student's collisions per capture (1-degree drift) 0.47 against 0.80 on seeds 1-4 but
+            0.67 against 0.49 on seeds 5-7: noise, and far above the teacher's.
     """
 
     n_rays: int = 17
@@ -133,6 +150,8 @@ class InasyParams:
     aversive_side_free_space: bool = False
     side_hysteresis: float = 0.5
     aversive_handedness: float = 0.0
+    occluded_aversive: float = 0.0
+    occluded_aversive_gate: float = 0.0
 
     def __post_init__(self):
         if self.n_rays < 1 or self.field < 0:
@@ -144,6 +163,8 @@ class InasyParams:
                      "aversive_turn_deg", "frontal_deg", "appetitive_gain"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if not 0 <= self.occluded_aversive <= 1 or self.occluded_aversive_gate < 0:
+            raise ValueError("occluded_aversive must be in [0, 1] and occluded_aversive_gate >= 0")
         if self.side_hysteresis < 0 or self.aversive_handedness < 0:
             raise ValueError("side_hysteresis and aversive_handedness must be >= 0")
         for name in ("trace_av", "trace_ap", "aversive_floor", "appetitive_reflex_dist", "appetitive_blend"):
@@ -175,4 +196,5 @@ class InasyParams:
                          self.drift_std_deg, self.drift_tau, self.max_turn_deg,
                          float(self.aversive_bearing_input), self.appetitive_reflex_dist,
                          self.appetitive_blend, float(self.aversive_side_free_space),
-                         self.side_hysteresis, self.aversive_handedness], dtype=np.float64)
+                         self.side_hysteresis, self.aversive_handedness, self.occluded_aversive,
+                         self.occluded_aversive_gate], dtype=np.float64)

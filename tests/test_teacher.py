@@ -181,3 +181,51 @@ def test_params_are_frozen_and_validated():
         InasyParams.from_dict({"thetta": 0.5})
     zero_drift = Inasy(InasyParams(drift_std_deg=0.0), rng=np.random.default_rng(0))
     assert all(zero_drift.act(obs(), NO_EVENTS) == 0.0 for _ in range(10))
+
+
+def target_between_walls(d_wall=0.3, d_target=0.2):
+    """A yellow target ahead (rays 7-9) with blue walls beside it (rays 4-6 and 10-12)."""
+    distance = np.ones(N)
+    colour = np.zeros(N)
+    distance[4:13] = d_wall
+    colour[4:13] = -1.0
+    distance[7:10] = d_target
+    colour[7:10] = 1.0
+    return Observation(distance=distance, colour=colour)
+
+
+def test_occluded_aversive_is_off_by_default_and_gated_by_attraction():
+    from teacher.kernel import S_AV
+    seen = target_between_walls()
+    t = Inasy(rng=np.random.default_rng(0))
+    t.act(seen, Events(captures=(Capture(0, 0.0),)))
+    t.act(seen, NO_EVENTS)
+    assert not t.work[S_AV, 7:10].any()                   # default: a target carries no aversive CS
+    p = InasyParams(occluded_aversive=0.5, occluded_aversive_gate=0.5)
+    g = Inasy(p, rng=np.random.default_rng(0))
+    g.act(seen, NO_EVENTS)
+    assert not g.work[S_AV, 7:10].any()                   # gate closed: attraction not active
+    g.act(seen, Events(captures=(Capture(0, 0.0),)))       # the capture US makes attraction fire
+    g.act(seen, NO_EVENTS)
+    np.testing.assert_allclose(g.work[S_AV, 7:10], 0.5 * 0.7)  # 0.5 x the walls' proximity 1 - 0.3
+    u = Inasy(InasyParams(occluded_aversive=1.0), rng=np.random.default_rng(0))
+    u.act(seen, NO_EVENTS)
+    np.testing.assert_allclose(u.work[S_AV, 7:10], 0.7)    # gate 0: always
+    with pytest.raises(ValueError):
+        InasyParams(occluded_aversive=1.5)
+    with pytest.raises(ValueError):
+        InasyParams(occluded_aversive_gate=-1.0)
+
+
+def test_teacher_files_without_the_occluded_options_load_with_them_off(learned, tmp_path):
+    import json
+    t, _ = learned
+    path = save_teacher(t, tmp_path / "t.npz", seed=11, world_name="E1")
+    with np.load(path, allow_pickle=False) as z:
+        weights, meta = z["weights"], json.loads(str(z["meta"]))
+    for key in ("occluded_aversive", "occluded_aversive_gate"):
+        del meta["params"][key]
+    np.savez(tmp_path / "old.npz", weights=weights, meta=np.array(json.dumps(meta)))
+    old = load_teacher(tmp_path / "old.npz", rng=np.random.default_rng(0))
+    assert old.params.occluded_aversive == 0.0 and old.params.occluded_aversive_gate == 0.0
+    assert old.params == t.params

@@ -71,6 +71,10 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     handedness = p[21]
     occl = p[22]
     occl_gate = p[23]
+    fr_gain = p[24]
+    fr_p0 = p[25]
+    fr_deg = p[26]
+    fr_occl_only = p[27] > 0.0
 
     # Conditioned stimuli: proximity on blue rays (aversive), yellow rays (appetitive), traces.
     for k in range(n):
@@ -131,6 +135,16 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
         _put_us(work[U_AV], _sector(st[ST_CONTACT_BEARING], n, fov), spread)
     if captured:
         _put_us(work[U_AP], _sector(capture_bearing, n, fov), spread)
+    if fr_gain > 0.0:
+        # Innate frontal proximity reflex: the aversive CS on a frontal ray (blue proximity, and
+        # with ``occluded_aversive`` the walls a target hides) beyond ``fr_p0`` is itself a US
+        # for that ray's unit, scaled so that proximity 1 gives ``fr_gain``; with ``fr_occl_only``
+        # only on yellow rays (the occluded CS).
+        for k in range(n):
+            if abs(angles[k]) <= fr_deg and (not fr_occl_only or colour[k] > 0.5):
+                v = work[S_AV, k] - fr_p0
+                if v > 0.0:
+                    work[U_AV, k] += fr_gain * v / (1.0 - fr_p0)
     if ap_reflex > 0.0:
         # Innate appetitive reflex: yellow seen close on ray k is itself a US for unit k.
         for k in range(n):

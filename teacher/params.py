@@ -124,6 +124,26 @@ class InasyParams:
             (defaults 0 / 229, 8 / 286, 9 / 276, 2 / 167), E1 unchanged (no targets); the
             student's collisions per capture (1-degree drift) 0.47 against 0.80 on seeds 1-4 but
             0.67 against 0.49 on seeds 5-7: noise, and far above the teacher's.
+        frontal_reflex: an optional innate (unlearned) frontal proximity reflex: the aversive unit
+            of every ray within ``frontal_reflex_deg`` of straight ahead gets the US
+            ``frontal_reflex * (s_k - p0) / (1 - p0)`` when its aversive CS s_k (blue proximity
+            1 - distance and, with ``occluded_aversive``, the walls a target hides) exceeds
+            ``p0 = frontal_reflex_p0``; alone such a unit fires once that reaches theta. Head-on
+            collisions are rare, so the learned frontal weights stay small (~0.1-0.2) and the
+            frontal units hardly fire on the occluded CS; the reflex makes them fire during the
+            approach. Off (0) by default; measured on learning seeds 1-7 in docs/teacher.md
+            (2026-12-14, "an innate frontal proximity reflex"): on blue walls (r 1, p0 0.7-0.9)
+            E1 collisions fall to 2-9 per 100k with coverage 0.65-0.78, but the E3 teacher
+            collides 13-38 times per 100k on most seeds (p0 <= 0.5: attraction never
+            conditions); occluded-only (r 4, p0 0.5, with ``occluded_aversive`` 1, gate 1) is
+            the safest E3 teacher measured (2.7 collisions, 233 captures per 100k over seeds
+            1-7, defaults 7.6 / 214) and halves the E3 student's collisions per capture (0.66 ->
+            0.32 with a 1-degree drift), still far above the teacher's.
+        frontal_reflex_p0: proximity (1 - normalised distance) above which the reflex acts.
+        frontal_reflex_deg: rays within this many degrees of straight ahead have the reflex.
+        frontal_reflex_occluded_only: the reflex acts only on yellow rays, i.e. on the CS that
+            ``occluded_aversive`` gives the walls a target hides (with ``occluded_aversive`` 0 it
+            then never acts); blue walls are left to the learned weights.
     """
 
     n_rays: int = 17
@@ -152,6 +172,10 @@ class InasyParams:
     aversive_handedness: float = 0.0
     occluded_aversive: float = 0.0
     occluded_aversive_gate: float = 0.0
+    frontal_reflex: float = 0.0
+    frontal_reflex_p0: float = 0.5
+    frontal_reflex_deg: float = 25.0
+    frontal_reflex_occluded_only: bool = False
 
     def __post_init__(self):
         if self.n_rays < 1 or self.field < 0:
@@ -165,6 +189,8 @@ class InasyParams:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if not 0 <= self.occluded_aversive <= 1 or self.occluded_aversive_gate < 0:
             raise ValueError("occluded_aversive must be in [0, 1] and occluded_aversive_gate >= 0")
+        if self.frontal_reflex < 0 or not 0 <= self.frontal_reflex_p0 < 1 or self.frontal_reflex_deg < 0:
+            raise ValueError("frontal_reflex and frontal_reflex_deg must be >= 0, frontal_reflex_p0 in [0, 1)")
         if self.side_hysteresis < 0 or self.aversive_handedness < 0:
             raise ValueError("side_hysteresis and aversive_handedness must be >= 0")
         for name in ("trace_av", "trace_ap", "aversive_floor", "appetitive_reflex_dist", "appetitive_blend"):
@@ -197,4 +223,5 @@ class InasyParams:
                          float(self.aversive_bearing_input), self.appetitive_reflex_dist,
                          self.appetitive_blend, float(self.aversive_side_free_space),
                          self.side_hysteresis, self.aversive_handedness, self.occluded_aversive,
-                         self.occluded_aversive_gate], dtype=np.float64)
+                         self.occluded_aversive_gate, self.frontal_reflex, self.frontal_reflex_p0,
+                         self.frontal_reflex_deg, float(self.frontal_reflex_occluded_only)], dtype=np.float64)

@@ -1,5 +1,7 @@
 """The INASY teacher: reflexes, conditioning, freezing, determinism, save/load."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -223,9 +225,48 @@ def test_teacher_files_without_the_occluded_options_load_with_them_off(learned, 
     path = save_teacher(t, tmp_path / "t.npz", seed=11, world_name="E1")
     with np.load(path, allow_pickle=False) as z:
         weights, meta = z["weights"], json.loads(str(z["meta"]))
-    for key in ("occluded_aversive", "occluded_aversive_gate"):
+    for key in ("occluded_aversive", "occluded_aversive_gate", "frontal_reflex", "frontal_reflex_p0",
+                "frontal_reflex_deg", "frontal_reflex_occluded_only"):
         del meta["params"][key]
     np.savez(tmp_path / "old.npz", weights=weights, meta=np.array(json.dumps(meta)))
     old = load_teacher(tmp_path / "old.npz", rng=np.random.default_rng(0))
     assert old.params.occluded_aversive == 0.0 and old.params.occluded_aversive_gate == 0.0
+    assert old.params.frontal_reflex == 0.0
     assert old.params == t.params
+
+
+def test_frontal_reflex_is_off_by_default_and_drives_only_frontal_units():
+    from teacher.kernel import C_AV, U_AV
+    near = wall_ahead(0.2)                                  # proximity 0.8 on rays 7-9
+    t = Inasy(InasyParams(drift_std_deg=0.0), rng=np.random.default_rng(0))
+    assert t.act(near, NO_EVENTS) == 0.0                    # default: no learned weights, no turn
+    assert not t.work[U_AV].any()
+    r = Inasy(InasyParams(frontal_reflex=1.0, frontal_reflex_p0=0.5, drift_std_deg=0.0), rng=np.random.default_rng(0))
+    assert r.act(near, NO_EVENTS) != 0.0                    # the innate reflex turns away
+    np.testing.assert_allclose(r.work[U_AV, 7:10], (0.8 - 0.5) / 0.5)
+    assert r.work[C_AV, 7:10].all() and not r.work[C_AV, :7].any()
+    r.act(wall_ahead(0.6), NO_EVENTS)                       # proximity 0.4 < p0: no US
+    assert not r.work[U_AV].any()
+    side = Observation(distance=np.where(np.arange(N) < 3, 0.1, 1.0), colour=np.where(np.arange(N) < 3, -1.0, 0.0))
+    r.act(side, NO_EVENTS)                                  # rays beyond frontal_reflex_deg: no US
+    assert not r.work[U_AV].any()
+    for bad in ({"frontal_reflex": -1.0}, {"frontal_reflex_p0": 1.0}, {"frontal_reflex_deg": -5.0}):
+        with pytest.raises(ValueError):
+            InasyParams(**bad)
+
+
+def test_frontal_reflex_occluded_only_acts_on_the_walls_a_target_hides():
+    from teacher.kernel import U_AV
+    seen = target_between_walls()                           # walls 0.3 away (proximity 0.7), target on rays 7-9
+    p = InasyParams(occluded_aversive=1.0, frontal_reflex=1.0, frontal_reflex_p0=0.5, frontal_reflex_deg=25.0)
+    full = Inasy(p, rng=np.random.default_rng(0))
+    full.act(seen, NO_EVENTS)
+    np.testing.assert_allclose(full.work[U_AV, 6:11], (0.7 - 0.5) / 0.5)   # blue rays 6, 10 and the occluded 7-9
+    assert not full.work[U_AV, :6].any() and not full.work[U_AV, 11:].any()  # beyond 25 degrees
+    occl = Inasy(replace(p, frontal_reflex_occluded_only=True), rng=np.random.default_rng(0))
+    occl.act(seen, NO_EVENTS)
+    np.testing.assert_allclose(occl.work[U_AV, 7:10], (0.7 - 0.5) / 0.5)
+    assert not occl.work[U_AV, :7].any() and not occl.work[U_AV, 10:].any()
+    none = Inasy(replace(p, occluded_aversive=0.0, frontal_reflex_occluded_only=True), rng=np.random.default_rng(0))
+    none.act(seen, NO_EVENTS)
+    assert not none.work[U_AV].any()                        # no occluded CS, nothing to act on

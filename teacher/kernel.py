@@ -40,6 +40,19 @@ def _put_us(row, j, spread):
 
 
 @njit(cache=True, nogil=True)
+def _free_space(dist, angles):
+    """The summed distance readings of the left (positive bearing) and right rays."""
+    left = 0.0
+    right = 0.0
+    for k in range(dist.shape[0]):
+        if angles[k] > 0.0:
+            left += dist[k]
+        elif angles[k] < 0.0:
+            right += dist[k]
+    return left, right
+
+
+@njit(cache=True, nogil=True)
 def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, capture_bearing,
                learning, xi, W, work, st, p, angles, fov):
     """One INASY step: CS and US in, conditioning (if ``learning``), the turn (deg) out.
@@ -190,13 +203,7 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     if sum_av > 0.0:
         b = bear_av / sum_av
         if side_free:
-            left = 0.0
-            right = 0.0
-            for k in range(n):
-                if angles[k] > 0.0:
-                    left += dist[k]
-                elif angles[k] < 0.0:
-                    right += dist[k]
+            left, right = _free_space(dist, angles)
             if st[ST_IN_CONTACT] > 0.0:
                 # The innate reflex: in contact, turn away from the contact point.
                 if st[ST_SIDE] == 0.0:
@@ -212,13 +219,7 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
         elif abs(b) >= frontal:
             st[ST_SIDE] = -1.0 if b > 0.0 else 1.0
         elif st[ST_SIDE] == 0.0:
-            left = 0.0
-            right = 0.0
-            for k in range(n):
-                if angles[k] > 0.0:
-                    left += dist[k]
-                elif angles[k] < 0.0:
-                    right += dist[k]
+            left, right = _free_space(dist, angles)
             st[ST_SIDE] = 1.0 if left >= right else -1.0
         turn = st[ST_SIDE] * av_turn * (av_floor + (1.0 - av_floor) * math.cos(math.radians(b)))
         if ap_blend > 0.0 and sum_ap > 0.0:

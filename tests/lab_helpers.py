@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import math
+import os
+import shutil
 import threading
 import time
+from pathlib import Path
+
+import pytest
 
 LAB_THREAD_PREFIXES = ("lab-",)
 
@@ -20,3 +27,57 @@ def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02, what: str
 
 def lab_threads() -> list[str]:
     return [t.name for t in threading.enumerate() if t.name.startswith(LAB_THREAD_PREFIXES)]
+
+
+@contextlib.contextmanager
+def running_lab(tmp_path, *, speed: float = math.inf, world: str = "E1", start_dashboard: bool = False):
+    """A started lab core, a viser server on a free port and a dashboard; all stopped on exit."""
+    import viser
+
+    from app.lab.core import LabCore
+    from app.lab.dashboard import Dashboard
+
+    core = LabCore(world, seed=0, data=tmp_path / "lab", speed=speed).start()
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    dash = Dashboard(core, server)
+    if start_dashboard:
+        dash.start()
+    try:
+        yield core, server, dash
+    finally:
+        dash.stop()
+        core.stop()
+        server.stop()
+
+
+# Real-browser tests: Debian's chromium through Python playwright (never `playwright install`).
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
+IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+try:
+    from playwright.sync_api import sync_playwright
+except ImportError:  # pragma: no cover - depends on the machine
+    sync_playwright = None
+
+
+def need_browser() -> None:
+    """Skip without chromium or playwright, except in CI (CI=true), where that is a failure."""
+    missing = []
+    if sync_playwright is None:
+        missing.append("python playwright is not installed")
+    if not (os.path.exists(CHROMIUM) or shutil.which("chromium")):
+        missing.append(f"{CHROMIUM} is missing")
+    if missing:
+        if IN_CI:
+            pytest.fail("browser test must run in CI: " + "; ".join(missing))
+        pytest.skip("; ".join(missing))
+
+
+def launch_chromium(playwright, profile_dir, **options):
+    """A headless chromium context with a fresh profile and a 1400 x 900 viewport."""
+    return playwright.chromium.launch_persistent_context(
+        str(profile_dir), executable_path=CHROMIUM, viewport={"width": 1400, "height": 900},
+        args=CHROMIUM_ARGS, **options)

@@ -13,8 +13,8 @@ import re
 
 import pytest
 
-from tests.lab_helpers import lab_threads, wait_for
-from tests.test_lab_browser import ARTIFACTS, CHROMIUM, _need_browser, sync_playwright
+from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, running_lab,
+                               sync_playwright, wait_for)
 
 pytestmark = pytest.mark.browser
 
@@ -31,26 +31,16 @@ def _near(a, b, tol=6.0):
 
 
 def test_draw_save_reload_and_drive(tmp_path):
-    _need_browser()
-    import viser
-
-    from app.lab.core import LabCore
-    from app.lab.dashboard import Dashboard, camera_for
+    need_browser()
+    from app.lab.dashboard import camera_for
     from app.lab.editor_panel import world_to_screen
     from worlds import loads_world
 
     ARTIFACTS.mkdir(exist_ok=True)
-    core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=300.0).start()
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    dash = Dashboard(core, server).start()
-    panel = dash.editor
-    try:
+    with running_lab(tmp_path, speed=300.0, start_dashboard=True) as (core, server, dash):
+        panel = dash.editor
         with sync_playwright() as p:
-            ctx = p.chromium.launch_persistent_context(
-                str(tmp_path / "chromium"), executable_path=CHROMIUM, viewport={"width": 1400, "height": 900},
-                accept_downloads=True,
-                args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                      "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+            ctx = launch_chromium(p, tmp_path / "chromium", accept_downloads=True)
             page = ctx.new_page()
             page.goto(f"http://127.0.0.1:{server.get_port()}")
             page.get_by_role("button", name="Learn", exact=True).wait_for(timeout=20000)
@@ -156,8 +146,4 @@ def test_draw_save_reload_and_drive(tmp_path):
             assert second > first, "the step counter advances in the drawn world"
             page.screenshot(path=str(ARTIFACTS / "editor-2-driving.png"))
             ctx.close()
-    finally:
-        dash.stop()
-        core.stop()
-        server.stop()
     assert lab_threads() == []

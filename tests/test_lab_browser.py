@@ -7,38 +7,13 @@ Screenshots go to artifacts/ (git-ignored) in the repository root.
 
 from __future__ import annotations
 
-import math
-import os
-import shutil
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from tests.lab_helpers import lab_threads, wait_for
-
-CHROMIUM = "/usr/bin/chromium"
-ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
-IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, running_lab,
+                               sync_playwright, wait_for)
 
 pytestmark = pytest.mark.browser
-
-try:
-    from playwright.sync_api import sync_playwright
-except ImportError:  # pragma: no cover - depends on the machine
-    sync_playwright = None
-
-
-def _need_browser():
-    missing = []
-    if sync_playwright is None:
-        missing.append("python playwright is not installed")
-    if not (os.path.exists(CHROMIUM) or shutil.which("chromium")):
-        missing.append(f"{CHROMIUM} is missing")
-    if missing:
-        if IN_CI:
-            pytest.fail("browser test must run in CI: " + "; ".join(missing))
-        pytest.skip("; ".join(missing))
 
 
 def _blue_pixels(png: bytes) -> int:
@@ -52,22 +27,11 @@ def _blue_pixels(png: bytes) -> int:
 
 
 def test_lab_in_a_browser(tmp_path):
-    _need_browser()
-    import viser
-
-    from app.lab.core import LabCore
-    from app.lab.dashboard import Dashboard
-
+    need_browser()
     ARTIFACTS.mkdir(exist_ok=True)
-    core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    dash = Dashboard(core, server).start()
-    try:
+    with running_lab(tmp_path, start_dashboard=True) as (core, server, dash):
         with sync_playwright() as p:
-            ctx = p.chromium.launch_persistent_context(
-                str(tmp_path / "chromium"), executable_path=CHROMIUM, viewport={"width": 1400, "height": 900},
-                args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                      "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+            ctx = launch_chromium(p, tmp_path / "chromium")
             page = ctx.new_page()
             page.goto(f"http://127.0.0.1:{server.get_port()}")
             page.get_by_role("button", name="Learn", exact=True).wait_for(timeout=20000)
@@ -106,8 +70,4 @@ def test_lab_in_a_browser(tmp_path):
             other.wait_for_timeout(2000)
             assert _blue_pixels(other.screenshot(path=str(ARTIFACTS / "lab-3-second-tab.png"))) > 5000
             ctx.close()
-    finally:
-        dash.stop()
-        core.stop()
-        server.stop()
     assert lab_threads() == []

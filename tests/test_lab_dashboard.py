@@ -12,18 +12,13 @@ viser = pytest.importorskip("viser")
 
 from app.lab.core import INASY, REFLEX, LabCore  # noqa: E402
 from app.lab.dashboard import Dashboard, camera_for  # noqa: E402
-from tests.lab_helpers import lab_threads, wait_for  # noqa: E402
+from tests.lab_helpers import lab_threads, running_lab, wait_for  # noqa: E402
 
 
 @pytest.fixture
 def lab(tmp_path):
-    core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    dash = Dashboard(core, server)
-    yield core, dash
-    dash.stop()
-    core.stop()
-    server.stop()
+    with running_lab(tmp_path) as (core, _server, dash):
+        yield core, dash
 
 
 def test_frames_draw_the_world_and_stay_cheap(lab):

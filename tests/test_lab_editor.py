@@ -11,21 +11,15 @@ import pytest
 viser = pytest.importorskip("viser")
 
 from app.lab.core import LabCore  # noqa: E402
-from app.lab.dashboard import Dashboard  # noqa: E402
 from app.lab.editor_panel import ground_point, screen_ray, world_to_screen  # noqa: E402
-from tests.lab_helpers import wait_for  # noqa: E402
+from tests.lab_helpers import running_lab, wait_for  # noqa: E402
 from worlds import WorldError, dumps_world, load_world, loads_world  # noqa: E402
 
 
 @pytest.fixture
 def lab(tmp_path):
-    core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    dash = Dashboard(core, server)
-    yield core, dash, dash.editor
-    dash.stop()
-    core.stop()
-    server.stop()
+    with running_lab(tmp_path) as (core, _server, dash):
+        yield core, dash, dash.editor
 
 
 def _new(panel, w=800.0, h=500.0):

@@ -82,7 +82,6 @@ def _reflex_demo(sim: Simulator, steps: int, seed: int) -> tuple[np.ndarray, np.
 def _reservoirpy_act(U, Y, size, *, rc_connectivity: float = 0.1) -> Callable | None:
     """A controller's act() backed by a reservoirpy 0.4 model, or None without reservoirpy."""
     try:
-        import reservoirpy
         from reservoirpy.nodes import Reservoir, Ridge
     except ImportError:
         return None

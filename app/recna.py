@@ -31,7 +31,7 @@ class RecnaController:
         self.esn = esn
         self.name = name
         self.max_turn = float(max_turn)
-        self._u = np.zeros(esn.input_dim, dtype=esn.dtype if hasattr(esn, "dtype") else np.float32)
+        self._u = np.zeros(esn.input_dim, dtype=esn.dtype)
         self._n = esn.input_dim // 2
         if drift_tau < 1:
             raise ValueError(f"drift_tau must be at least 1 step, got {drift_tau}")

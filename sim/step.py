@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sim.arena import Arena
-from sim.kernels import KIND_NONE, KIND_SOLID, KIND_TARGET, cast_rays, nearest_segment_point, sense_rays
+from sim.kernels import cast_rays, nearest_segment_point, sense_rays
 from sim.params import COLOUR_BLUE, COLOUR_NONE, COLOUR_YELLOW, RobotParams
 from worlds import World
 
@@ -131,9 +131,8 @@ class Simulator:
         n = p.n_sensors
         t = np.empty(n)
         kind = np.empty(n, dtype=np.int64)
-        present = np.array(state.present, dtype=np.bool_)
         cast_rays(state.x, state.y, self._angles_rad + math.radians(state.heading), self._max_t,
-                  self.arena.segments, self.arena.discs, present, t, kind)
+                  self.arena.segments, self.arena.discs, self._present_array(state.present), t, kind)
         return np.maximum(t - p.radius, 0.0), kind
 
     def sense(self, state: SimState, rng: np.random.Generator) -> Observation:
@@ -231,5 +230,4 @@ class Simulator:
         return Simulator(self.world, replace(self.params, **changes))
 
 
-__all__ = ["Capture", "Events", "NO_EVENTS", "Observation", "SimState", "Simulator",
-           "KIND_NONE", "KIND_SOLID", "KIND_TARGET"]
+__all__ = ["Capture", "Events", "NO_EVENTS", "Observation", "SimState", "Simulator"]

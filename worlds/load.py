@@ -15,7 +15,7 @@ from typing import Any
 
 from worlds.errors import WorldError
 from worlds.fileio import atomic_write_bytes
-from worlds.model import KINDS, SCHEMA, SOLID_KINDS, TARGET_KIND, VERSION, Entity, World, tupleify
+from worlds.model import KINDS, SCHEMA, TARGET_KIND, VERSION, Entity, World, tupleify
 from worlds.validate import check_world
 
 MAX_FILE_BYTES = 2 * 1024 * 1024

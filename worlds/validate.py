@@ -10,7 +10,7 @@ Geometry rules (each violation raises :class:`WorldError` naming the entity):
 
 from __future__ import annotations
 
-import shapely
+import numpy as np
 from shapely.geometry import Point
 from shapely.validation import explain_validity
 
@@ -51,8 +51,6 @@ def check_entity(world: World, index: int) -> None:
 
 def _collinear(geom) -> bool:
     """All vertices on one line (or one point): a polygon with no area at all."""
-    import numpy as np
-
     parts = getattr(geom, "geoms", [geom])
     for poly in parts:
         xy = np.asarray(poly.exterior.coords)
@@ -89,4 +87,4 @@ def free_area(world: World) -> float:
     return float(world.free_space().area)
 
 
-__all__ = ["START_CLEARANCE", "check_entity", "check_start", "check_world", "free_area", "shapely"]
+__all__ = ["START_CLEARANCE", "check_entity", "check_start", "check_world", "free_area"]

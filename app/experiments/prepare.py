@@ -45,12 +45,7 @@ def teach_and_record(world: str, *, learn_steps: int, demo_steps: int, seed: int
     demo = load_demo(demo_path)
     return {"world": world, "teacher": str(teacher_path), "demo": str(demo_path),
             "learn_steps": learn_steps, "demo_steps": demo_steps, "seed": seed,
-            "learning_curve": _curve_dict(curve), "learn_seconds": learn_seconds,
+            "learning_curve": curve.summary(), "learn_seconds": learn_seconds,
             "record_seconds": time.perf_counter() - started,
             "demo_collisions": int(np.sum(demo.collision)), "demo_captures": int(np.sum(demo.capture))}
 
-
-def _curve_dict(curve) -> dict[str, list]:
-    if hasattr(curve, "to_dict"):
-        return curve.to_dict()
-    return {k: list(map(float, v)) for k, v in vars(curve).items() if isinstance(v, (list, np.ndarray))}

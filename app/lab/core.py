@@ -23,7 +23,7 @@ import queue
 import threading
 import time
 from concurrent.futures import Future
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -32,7 +32,7 @@ import numpy as np
 from app.episode import run_generators
 from app.lab.jobs import Job, JobRunner
 from app.lab.store import LabStore, Recording, safe_name
-from sim import NO_EVENTS, Controller, Events, Observation, RobotParams, SimState, Simulator
+from sim import NO_EVENTS, Controller, Events, RobotParams, Simulator
 from worlds import BUILTIN_NAMES, MAX_FILE_BYTES, World, WorldError, dumps_world, load_world, loads_world
 
 INPUT_DIM = 34
@@ -555,7 +555,7 @@ class LabCore:
         """INASY drives and learns live in the current world (from scratch or continuing)."""
         def do():
             if from_scratch:
-                from teacher import Inasy, InasyParams
+                from teacher import Inasy
 
                 self.teacher = Inasy(self.teacher.params, rng=self._rng(), learning=True)
                 self._curve.clear()

@@ -52,29 +52,30 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
 
     jobs: dict[str, Future] = {}
     jobs["inasy_e1_long"] = executor.submit(drive_trial, "E1", t1, steps=long_, seed=test_seed, record=True)
-    jobs["recna1_e1_long"] = executor.submit(
-        fit_and_test, d1, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
-        tests=[{"world": "E1", "steps": long_, "seed": test_seed, "record": True, "teacher": t1}])
     for k in range(plan.teacher_runs):
         jobs[f"inasy_e1_short_{k}"] = executor.submit(drive_trial, "E1", t1, steps=short, seed=test_seed + 1 + k)
         jobs[f"inasy_e2_short_{k}"] = executor.submit(drive_trial, "E2", t1, steps=short, seed=test_seed + 1 + k)
     for config in CONFIGS:
         for k in range(plan.networks):
-            tests = [{"world": "E2", "steps": short, "seed": test_seed + 1 + k, "record": k == 0}]
+            tests = [{"label": "E2", "world": "E2", "steps": short, "seed": test_seed + 1 + k, "record": k == 0}]
             if config == "RECNA1":
-                tests.append({"world": "E1", "steps": short, "seed": test_seed + 1 + k})
+                tests.append({"label": "E1", "world": "E1", "steps": short, "seed": test_seed + 1 + k})
+            if config == "RECNA1" and k == 0:  # the network of the long E1 test: fitted once
+                tests.append({"label": "E1 long", "world": "E1", "steps": long_, "seed": test_seed,
+                              "record": True, "teacher": t1})
             jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, {"config": config},
                                                        seed=seeds["nets"], index=k, tests=tests)
     jobs["inasy_e3_long"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed, record=True)
-    for key, drift in (("recna_e3", 0.0), ("recna_e3_drift", plan.student_drift_deg)):
-        if key == "recna_e3_drift" and drift <= 0:
+    e3_tests = []
+    for suffix, drift in (("", 0.0), (" drift", plan.student_drift_deg)):
+        if suffix and drift <= 0:
             continue
-        jobs[key] = executor.submit(
-            fit_and_test, d3, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
-            tests=[{"world": "E3", "steps": long_, "seed": test_seed, "record": True, "teacher": t3,
-                    "drift_std": drift},
-                   {"world": "E4", "steps": plan.e4_steps, "seed": test_seed, "record": True,
-                    "probe_units": 7, "drift_std": drift}])
+        e3_tests += [{"label": "E3" + suffix, "world": "E3", "steps": long_, "seed": test_seed, "record": True,
+                      "teacher": t3, "drift_std": drift},
+                     {"label": "E4" + suffix, "world": "E4", "steps": plan.e4_steps, "seed": test_seed,
+                      "record": True, "probe_units": 7, "drift_std": drift}]
+    jobs["recna_e3"] = executor.submit(fit_and_test, d3, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
+                                       tests=e3_tests)
     jobs["inasy_e4"] = executor.submit(drive_trial, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
 
     names = {fut: name for name, fut in jobs.items()}
@@ -105,6 +106,11 @@ def _strip(result: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in result.items() if not isinstance(v, np.ndarray)}
 
 
+def _test(fitted: dict[str, Any], label: str) -> dict[str, Any]:
+    """The result of the test called ``label`` among a fitted network's tests."""
+    return next(t for t in fitted["tests"] if t["label"] == label)
+
+
 def _mean_sd(values) -> dict[str, float]:
     arr = np.asarray(values, dtype=float)
     return {"mean": float(arr.mean()), "sd": float(arr.std(ddof=1)) if arr.size > 1 else 0.0,
@@ -116,28 +122,27 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
     r: dict[str, Any] = {"plan": plan.to_dict(), "prepare": prep}
 
     inasy_long = done["inasy_e1_long"]
-    recna_long = done["recna1_e1_long"]["tests"][0]
+    recna_long = _test(done["RECNA1_net0"], "E1 long")
     window = min(plan.short_test_steps, inasy_long["steps"])
     traces["fig2_inasy_poses"] = inasy_long["poses"][:window]
     traces["fig2_recna_poses"] = recna_long["poses"][:window]
     traces["fig3_inasy_turns"] = inasy_long["turns"][:window]
     traces["fig3_recna_turns"] = recna_long["turns"][:window]
     r["e1_long"] = {"INASY": _strip(inasy_long), "RECNA1": _strip(recna_long),
-                    "RECNA1_fit": {k: v for k, v in done["recna1_e1_long"].items() if k != "tests"}}
+                    "RECNA1_fit": {k: v for k, v in done["RECNA1_net0"].items() if k != "tests"}}
     r["smoothness"] = {"INASY": inasy_long.get("roughness"), "RECNA1": recna_long.get("roughness"),
                        "RECNA1_nmse_vs_teacher": recna_long.get("nmse_vs_teacher"),
                        "teacher_shadow_on_RECNA_path": recna_long.get("roughness_teacher_shadow")}
 
     inasy_short = [done[f"inasy_e1_short_{k}"]["collisions"] for k in range(plan.teacher_runs)]
     inasy_e2 = [done[f"inasy_e2_short_{k}"]["collisions"] for k in range(plan.teacher_runs)]
-    recna1_e1 = [next(t for t in done[f"RECNA1_net{k}"]["tests"] if t["world"] == "E1")["collisions"]
-                 for k in range(plan.networks)]
+    recna1_e1 = [_test(done[f"RECNA1_net{k}"], "E1")["collisions"] for k in range(plan.networks)]
     r["e1_networks"] = {"INASY_runs": _mean_sd(inasy_short), "RECNA1_networks": _mean_sd(recna1_e1)}
 
     table3 = {}
     for config in CONFIGS:
         nets = [done[f"{config}_net{k}"] for k in range(plan.networks)]
-        e2 = [next(t for t in n["tests"] if t["world"] == "E2") for n in nets]
+        e2 = [_test(n, "E2") for n in nets]
         table3[config] = {"e2_collisions": _mean_sd([t["collisions"] for t in e2]),
                           "e1_nmse": _mean_sd([n["nmse"] for n in nets]),
                           "e2_coverage": _mean_sd([t["coverage"] for t in e2])}
@@ -147,8 +152,8 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
     r["table3"] = table3
 
     inasy_e3 = done["inasy_e3_long"]
-    recna_e3 = done["recna_e3"]["tests"][0]
-    recna_e4 = done["recna_e3"]["tests"][1]
+    recna_e3 = _test(done["recna_e3"], "E3")
+    recna_e4 = _test(done["recna_e3"], "E4")
     inasy_e4 = done["inasy_e4"]
     traces["fig5_recna_e3_poses"] = recna_e3["poses"][:plan.short_test_steps]
     traces["fig5_inasy_e3_poses"] = inasy_e3["poses"][:plan.short_test_steps]
@@ -164,8 +169,8 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
     r["e4"] = {"RECNA": {**_strip(recna_e4), **reappearance_delays(recna_e4["respawn_steps"], recna_e4["capture_steps"])},
                "INASY": {**_strip(inasy_e4), **reappearance_delays(inasy_e4["respawn_steps"], inasy_e4["capture_steps"])},
                "units": recna_e4["units"]}
-    if "recna_e3_drift" in done:
-        drift_e3, drift_e4 = done["recna_e3_drift"]["tests"]
+    if plan.student_drift_deg > 0:
+        drift_e3, drift_e4 = _test(done["recna_e3"], "E3 drift"), _test(done["recna_e3"], "E4 drift")
         drift_e3["collisions_after_captures"] = collisions_after_captures(drift_e3["collision_steps"], drift_e3["capture_steps"])
         r["table4"]["RECNA_drift"] = _strip(drift_e3)
         r["e4"]["RECNA_drift"] = {**_strip(drift_e4), **reappearance_delays(drift_e4["respawn_steps"], drift_e4["capture_steps"])}

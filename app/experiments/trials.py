@@ -107,8 +107,9 @@ def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
                                    drift_std=float(t.get("drift_std", 0.0)))
                    for t in tests]
     label = f"{spec.get('config', 'custom')} network {index} (seed {seed})"
-    for result in results:
+    for test, result in zip(tests, results):
         result["controller"] = out_path or label
+        result["label"] = test.get("label", test["world"])
     fitted["tests"] = results
     if not out_path:
         fitted["path"] = None
@@ -122,5 +123,4 @@ class _UnitProbe:
         self.traces = np.empty((steps, len(units)), dtype=np.float32)
 
     def __call__(self, t, state, observation, turn, events, new_state) -> None:
-        self.traces[t] = self.controller.esn._x[self.units] if hasattr(self.controller.esn, "_x") \
-            else self.controller.reservoir_state[self.units]
+        self.traces[t] = self.controller.reservoir_state[self.units]

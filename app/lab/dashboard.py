@@ -80,6 +80,17 @@ def _polygon_mesh(geom, z: float) -> tuple[np.ndarray, np.ndarray]:
 PANEL_PX = 0                # the control panel is docked: the canvas ends where it begins
 
 
+def add_arena(scene, prefix: str, bounds) -> list:
+    """The floor and the outer wall of ``bounds`` as ``prefix/floor`` and ``prefix/walls``."""
+    x0, y0, x1, y1 = bounds
+    floor_v = np.array([[x0, y0, -2], [x1, y0, -2], [x1, y1, -2], [x0, y1, -2]], dtype=np.float32)
+    ring = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]], dtype=float)
+    return [scene.add_mesh_simple(f"{prefix}/floor", floor_v, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32),
+                                  color=FLOOR, material="toon3", cast_shadow=False, receive_shadow=False),
+            scene.add_line_segments(f"{prefix}/walls", _segments(ring, 0.5), colors=BLUE,
+                                    thickness=max(x1 - x0, y1 - y0) / 150, thickness_units="world")]
+
+
 def camera_for(bounds: tuple[float, float, float, float], width_px: float = 1400.0, height_px: float = 900.0,
                *, panel_px: float = PANEL_PX, fov_deg: float = 20.0):
     """A near-orthographic top view that frames ``bounds`` in the part of the canvas left of
@@ -215,14 +226,7 @@ class Dashboard:
         for h in self._frozen.values():
             h.remove()
         self._frozen.clear()
-        nodes = []
-        x0, y0, x1, y1 = world.bounds
-        floor_v = np.array([[x0, y0, -2], [x1, y0, -2], [x1, y1, -2], [x0, y1, -2]], dtype=np.float32)
-        nodes.append(scene.add_mesh_simple("/world/floor", floor_v, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32),
-                                           color=FLOOR, material="toon3", cast_shadow=False, receive_shadow=False))
-        ring = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]], dtype=float)
-        nodes.append(scene.add_line_segments("/world/walls", _segments(ring, 0.5), colors=BLUE,
-                                             thickness=max(x1 - x0, y1 - y0) / 150, thickness_units="world"))
+        nodes = add_arena(scene, "/world", world.bounds)
         for i, entity in enumerate(world.solids):
             v, f = _polygon_mesh(entity.shape(), 0.0)
             if len(f):

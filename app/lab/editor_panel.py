@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from app.lab.dashboard import BLUE, FLOOR, YELLOW, _polygon_mesh, _segments, _yaw
+from app.lab.dashboard import BLUE, YELLOW, _polygon_mesh, _segments, _yaw, add_arena
 from app.lab.store import safe_name
 from worlds import BUILTIN_NAMES, MAX_FILE_BYTES, World, WorldError, dumps_world, loads_world
 from worlds.edit import PolygonDraft, WorldEditor, rename
@@ -609,16 +609,9 @@ class EditorPanel:
         scene = self.server.scene
         for h in self._world_nodes:
             h.remove()
-        nodes = []
         world = self.editor.world
         draggable = self.tool == "Select"
-        x0, y0, x1, y1 = world.bounds
-        floor_v = np.array([[x0, y0, -2], [x1, y0, -2], [x1, y1, -2], [x0, y1, -2]], dtype=np.float32)
-        nodes.append(scene.add_mesh_simple("/edit/floor", floor_v, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32),
-                                           color=FLOOR, material="toon3", cast_shadow=False, receive_shadow=False))
-        ring = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]], dtype=float)
-        nodes.append(scene.add_line_segments("/edit/walls", _segments(ring, 0.5), colors=BLUE,
-                                             thickness=max(x1 - x0, y1 - y0) / 150, thickness_units="world"))
+        nodes = add_arena(scene, "/edit", world.bounds)
         for i, entity in enumerate(world.entities):
             if entity.is_solid:
                 v, f = _polygon_mesh(entity.shape(), 0.0)

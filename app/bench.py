@@ -10,12 +10,15 @@ paper's (and ours). Both ratios are printed.
 from __future__ import annotations
 
 import statistics
+import tempfile
 import time
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from app.episode import run_generators
+from app.demo import load_demo, record_demo
+from app.episode import run_episode, run_generators
 from app.recna import RecnaController
 from reservoir import ESN
 from sim import NO_EVENTS, Simulator
@@ -54,29 +57,18 @@ def _trained_esn(size: int, preset: str, demo_inputs: np.ndarray, demo_turns: np
 
 
 def _frozen_turns(sim: Simulator, steps: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
+    """The turns a frozen INASY commands over ``steps`` steps (simulator seed ``seed``)."""
     teacher = Inasy(rng=np.random.default_rng(seed + 1), learning=False)
-    state, obs = sim.reset(rng)
-    events = NO_EVENTS
-    turns = np.empty(steps)
-    for t in range(steps):
-        turns[t] = teacher.act(obs, events)
-        state, obs, events = sim.step(state, turns[t], rng)
-    return turns
+    return run_episode(sim, teacher, steps, np.random.default_rng(seed), record=True).turns
 
 
-def _reflex_demo(sim: Simulator, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+def _teacher_demo(sim: Simulator, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A demonstration of a frozen INASY (weights zero: its reflexes) to fit benchmark readouts on."""
     sim_rng, ctrl_rng = run_generators(seed)
-    teacher = Inasy(rng=ctrl_rng, learning=False)
-    state, obs = sim.reset(sim_rng)
-    events = NO_EVENTS
-    U = np.empty((steps, 34), dtype=np.float32)
-    Y = np.empty(steps, dtype=np.float32)
-    for t in range(steps):
-        U[t] = obs.as_input()
-        Y[t] = teacher.act(obs, events)
-        state, obs, events = sim.step(state, Y[t], sim_rng)
-    return U, Y
+    with tempfile.TemporaryDirectory() as tmp:
+        demo = load_demo(record_demo(sim, Inasy(rng=ctrl_rng, learning=False), steps, sim_rng,
+                                     Path(tmp) / "demo.npz"))
+    return demo.inputs, demo.turn
 
 
 def _reservoirpy_act(U, Y, size, *, rc_connectivity: float = 0.1) -> Callable | None:
@@ -147,7 +139,7 @@ def measure(*, steps: int = 3000, repeats: int = 7, fit_steps: int = 30_000) -> 
     sim = Simulator(load_world("E1"))
     rng = np.random.default_rng(0)  # noise for the RECNA loops
     out: dict[str, Any] = {"steps_per_repeat": steps, "repeats": repeats}
-    U, Y = _reflex_demo(sim, max(steps, 3000), seed=2)
+    U, Y = _teacher_demo(sim, max(steps, 3000), seed=2)
     turns = _frozen_turns(sim, steps, seed=3)
     out["sim_step_us"] = 1e6 * _median_per_step(_replay(sim, turns, 3), steps, repeats)
     out["teacher_tick_us"] = 1e6 * _median_per_step(_teacher_run(sim, 3, learning=False), steps, repeats)

@@ -53,7 +53,7 @@ class Inasy:
         n = params.n_rays
         self.weights = np.zeros((2, n, n))
         self.work = np.zeros((8, n))
-        self.state = np.zeros(4)
+        self.state = np.zeros(5)
         self._p = params.packed()
         self._angles = params.angles_deg()
         self._fov = float(params.fov_deg)

@@ -71,6 +71,7 @@ def load_teacher(path: str | os.PathLike, *, rng: np.random.Generator) -> Inasy:
         stored.setdefault("occluded_aversive", 0.0)
         stored.setdefault("occluded_aversive_gate", 0.0)
         stored.setdefault("frontal_reflex", 0.0)
+        stored.setdefault("escape_side_after_capture", 0.0)
         params = InasyParams.from_dict(stored)
     except (TypeError, ValueError) as exc:
         raise TeacherFileError(f"{name}: bad params: {exc}") from None

@@ -6,8 +6,9 @@ Layout of the arrays the step reads and writes (all preallocated by :class:`teac
   ``|j - k| <= field`` is ever used or changed.
 * ``work`` (8, n): rows ``S_AV, S_AP`` (CS now), ``E_AV, E_AP`` (CS traces), ``U_AV, U_AP`` (US),
   ``C_AV, C_AP`` (response-unit activity) — kept so that viewers can show them.
-* ``st`` (4,): short-term state: aversive episode side (+1 left, -1 right, 0 none), drift
-  turn (deg), contact bearing (deg, relative to the heading), in-contact flag.
+* ``st`` (5,): short-term state: aversive episode side (+1 left, -1 right, 0 none), drift
+  turn (deg), contact bearing (deg, relative to the heading), in-contact flag, post-capture
+  escape side (kept until the aversive episode ends; 0 none).
 * ``p``: :meth:`InasyParams.packed`.
 """
 
@@ -18,7 +19,7 @@ import math
 from numba import njit
 
 S_AV, S_AP, E_AV, E_AP, U_AV, U_AP, C_AV, C_AP = range(8)
-ST_SIDE, ST_DRIFT, ST_CONTACT_BEARING, ST_IN_CONTACT = range(4)
+ST_SIDE, ST_DRIFT, ST_CONTACT_BEARING, ST_IN_CONTACT, ST_ESCAPE = range(5)
 
 
 @njit(cache=True, nogil=True)
@@ -88,6 +89,7 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     fr_p0 = p[25]
     fr_deg = p[26]
     fr_occl_only = p[27] > 0.0
+    escape_side = p[28]
 
     # Conditioned stimuli: proximity on blue rays (aversive), yellow rays (appetitive), traces.
     for k in range(n):
@@ -148,6 +150,9 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
         _put_us(work[U_AV], _sector(st[ST_CONTACT_BEARING], n, fov), spread)
     if captured:
         _put_us(work[U_AP], _sector(capture_bearing, n, fov), spread)
+        st[ST_ESCAPE] = escape_side
+    if st[ST_IN_CONTACT] > 0.0:
+        st[ST_ESCAPE] = 0.0  # a contact hands the side back to the contact reflex
     if fr_gain > 0.0:
         # Innate frontal proximity reflex: the aversive CS on a frontal ray (blue proximity, and
         # with ``occluded_aversive`` the walls a target hides) beyond ``fr_p0`` is itself a US
@@ -202,7 +207,9 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
     # go straight with a slow drift.
     if sum_av > 0.0:
         b = bear_av / sum_av
-        if side_free:
+        if st[ST_ESCAPE] != 0.0:
+            st[ST_SIDE] = st[ST_ESCAPE]
+        elif side_free:
             left, right = _free_space(dist, angles)
             if st[ST_IN_CONTACT] > 0.0:
                 # The innate reflex: in contact, turn away from the contact point.
@@ -226,6 +233,7 @@ def inasy_step(dist, colour, collision, blocked, collision_bearing, captured, ca
             turn += ap_blend * ap_gain * bear_ap / sum_ap
     else:
         st[ST_SIDE] = 0.0
+        st[ST_ESCAPE] = 0.0
         if sum_ap > 0.0:
             turn = ap_gain * bear_ap / sum_ap
         else:

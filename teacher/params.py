@@ -144,6 +144,15 @@ class InasyParams:
         frontal_reflex_occluded_only: the reflex acts only on yellow rays, i.e. on the CS that
             ``occluded_aversive`` gives the walls a target hides (with ``occluded_aversive`` 0 it
             then never acts); blue walls are left to the learned weights.
+        escape_side_after_capture: the side of the aversive episode that follows a capture
+            (+1 left, -1 right, 0: no rule). A corner target is reached heading almost straight
+            into the corner (within 15-30 degrees of the bisector in E3 demos), where the walls
+            the target hid appear at once on both sides: the side taken from the sign of the
+            threat bearing then agreed with the shorter escape only 30-56 % of the time, a coin
+            toss that an imitating student averages to going straight into the corner. With a
+            side given, a capture starts that side's turn and keeps it (the bearing does not
+            re-take it) until the aversive module falls silent or a contact starts; both sides
+            are safe from such a corner (the turning circle is 46 d.u. wide).
     """
 
     n_rays: int = 17
@@ -176,6 +185,7 @@ class InasyParams:
     frontal_reflex_p0: float = 0.5
     frontal_reflex_deg: float = 25.0
     frontal_reflex_occluded_only: bool = False
+    escape_side_after_capture: float = 1.0
 
     def __post_init__(self):
         if self.n_rays < 1 or self.field < 0:
@@ -191,6 +201,8 @@ class InasyParams:
             raise ValueError("occluded_aversive must be in [0, 1] and occluded_aversive_gate >= 0")
         if self.frontal_reflex < 0 or not 0 <= self.frontal_reflex_p0 < 1 or self.frontal_reflex_deg < 0:
             raise ValueError("frontal_reflex and frontal_reflex_deg must be >= 0, frontal_reflex_p0 in [0, 1)")
+        if self.escape_side_after_capture not in (-1.0, 0.0, 1.0):
+            raise ValueError(f"escape_side_after_capture must be -1, 0 or 1, got {self.escape_side_after_capture}")
         if self.side_hysteresis < 0 or self.aversive_handedness < 0:
             raise ValueError("side_hysteresis and aversive_handedness must be >= 0")
         for name in ("trace_av", "trace_ap", "aversive_floor", "appetitive_reflex_dist", "appetitive_blend"):
@@ -224,4 +236,5 @@ class InasyParams:
                          self.appetitive_blend, float(self.aversive_side_free_space),
                          self.side_hysteresis, self.aversive_handedness, self.occluded_aversive,
                          self.occluded_aversive_gate, self.frontal_reflex, self.frontal_reflex_p0,
-                         self.frontal_reflex_deg, float(self.frontal_reflex_occluded_only)], dtype=np.float64)
+                         self.frontal_reflex_deg, float(self.frontal_reflex_occluded_only),
+                         float(self.escape_side_after_capture)], dtype=np.float64)

@@ -270,3 +270,53 @@ def test_frontal_reflex_occluded_only_acts_on_the_walls_a_target_hides():
     none = Inasy(replace(p, occluded_aversive=0.0, frontal_reflex_occluded_only=True), rng=np.random.default_rng(0))
     none.act(seen, NO_EVENTS)
     assert not none.work[U_AV].any()                        # no occluded CS, nothing to act on
+
+
+def wall_on_left(d=0.2):
+    """A blue wall on rays 9-12 (11-34 degrees left): a threat whose bearing says "turn right"."""
+    distance = np.ones(N)
+    colour = np.zeros(N)
+    distance[9:13] = d
+    colour[9:13] = -1.0
+    return Observation(distance=distance, colour=colour)
+
+
+def conditioned(params):
+    """A teacher whose aversive units fire on nearby walls (unit weights in their fields)."""
+    t = Inasy(replace(params, drift_std_deg=0.0), rng=np.random.default_rng(0), learning=False)
+    t.weights[0] = np.eye(N)
+    return t
+
+
+def test_after_a_capture_the_escape_turn_takes_the_given_side_and_keeps_it():
+    threat = wall_on_left()
+    captured = Events(captures=(Capture(0, 0.0),))
+    plain = conditioned(InasyParams(escape_side_after_capture=0.0))
+    assert plain.act(threat, captured) < -5                      # no rule: away from the bearing (right)
+    left = conditioned(InasyParams())                            # the default: +1, left
+    assert InasyParams().escape_side_after_capture == 1.0
+    assert left.act(threat, captured) > 5                        # the capture starts a left turn ...
+    assert all(left.act(threat, NO_EVENTS) > 5 for _ in range(5))  # ... kept while aversion fires
+    assert left.act(obs(), NO_EVENTS) == 0.0                     # aversion silent: the escape ends
+    assert left.act(threat, NO_EVENTS) < -5                      # a new episode takes the bearing's side
+    right = conditioned(InasyParams(escape_side_after_capture=-1.0))
+    assert right.act(wall_on_left(), captured) < -5
+    contact = conditioned(InasyParams())
+    contact.act(threat, captured)
+    # A contact hands the side back to the contact reflex: away from a contact on the left.
+    assert contact.act(threat, Events(collision=True, collision_bearing=30.0, blocked=True)) < -5
+    with pytest.raises(ValueError):
+        InasyParams(escape_side_after_capture=0.5)
+
+
+def test_teacher_files_without_the_escape_side_load_with_it_off(learned, tmp_path):
+    import json
+    t, _ = learned
+    path = save_teacher(t, tmp_path / "t.npz", seed=11, world_name="E1")
+    with np.load(path, allow_pickle=False) as z:
+        weights, meta = z["weights"], json.loads(str(z["meta"]))
+    del meta["params"]["escape_side_after_capture"]
+    np.savez(tmp_path / "old.npz", weights=weights, meta=np.array(json.dumps(meta)))
+    old = load_teacher(tmp_path / "old.npz", rng=np.random.default_rng(0))
+    assert old.params.escape_side_after_capture == 0.0
+    assert old.params == replace(t.params, escape_side_after_capture=0.0)

@@ -17,6 +17,12 @@ class Plan:
         networks: random reservoirs per configuration (paper: 10).
         teacher_runs: INASY runs of ``short_test_steps`` in E1 for the parity claim.
         e4_steps: the E4 run with the reappearing target.
+        input_scaling: the factor on every fitted reservoir's input weights (the paper's
+            +-0.2 entries times this). The paper calls the input weights "not critical"; here
+            they are: over learning seeds 1-6 the E3 student (RECNA1, 3 x 30k-step tests) had
+            0.22 collisions per capture at 1 and 0.06 at 3 (0.08-0.10 at 2-5), and over seeds
+            1-4 E1 students collided 28 times in 20 x 10k steps at 1 against 7 at 3, E2 22
+            against 24 (docs/reservoir.md, "Input scaling").
         student_drift_deg: the exploration drift (std, degrees) of the second RECNA run in E3
             and E4; the report gives results without and with it (0 skips the second run).
         seed: the root seed every other seed derives from.
@@ -30,6 +36,7 @@ class Plan:
     networks: int = 10
     teacher_runs: int = 10
     e4_steps: int = 30_000
+    input_scaling: float = 3.0
     student_drift_deg: float = 1.0
     seed: int = 2009
 

@@ -20,7 +20,10 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
     lines = ["# RECNA: reproduction of the paper's section 4", "",
              f"Root seed {p['seed']}; learning {p['learn_e1_steps']} steps in E1 and {p['learn_e3_steps']} in E3; "
              f"demonstrations of {p['demo_steps']} steps; long tests {p['long_test_steps']} steps, short tests "
-             f"{p['short_test_steps']} steps; {p['networks']} random networks per configuration. "
+             f"{p['short_test_steps']} steps; {p['networks']} random networks per configuration; input weights "
+             f"{p.get('input_scaling', 1.0):g} x the paper's +-0.2 (the paper calls them not critical; see "
+             "docs/reservoir.md). INASY uses its default parameters (docs/teacher.md), including a fixed escape "
+             "side after a capture. "
              f"Total time {results.get('seconds', '?')} s. A rerun with the same plan gives the same numbers.", ""]
     lines += ["## Claims", "", "| claim | measured | required | held | goal | held |", "|---|---|---|---|---|---|"]
     for c in results["claims"]:
@@ -119,8 +122,9 @@ def explain(results: dict[str, Any]) -> list[str]:
             out.append(f"E3, {label}: {row.get('collisions_after_captures', 0)} of its {row['collisions']} collisions "
                        "came within 20 steps after a capture (INASY: "
                        f"{t4['INASY'].get('collisions_after_captures', 0)}). Facing the walls behind a vanished corner "
-                       "target, the teacher turns hard to one side or the other depending on a noisy bearing; the "
-                       "student learns the average of the two turns, close to straight on (docs/teacher.md).")
+                       "target the teacher turns at the full 15 degrees a step to its escape side; the student's "
+                       "turn there is a regression's smoothed version of it, and a turning circle wider than the "
+                       "teacher's can sweep into the corner's wall (docs/teacher.md).")
     e4 = results["e4"]
     if "E4: RECNA (trained in E3) reaches the reappearing target" in failed:
         out.append(f"E4 without drift: RECNA never reached the target (coverage {e4['RECNA']['coverage']:.0%}): "

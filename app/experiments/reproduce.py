@@ -63,7 +63,7 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
             if config == "RECNA1" and k == 0:  # the network of the long E1 test: fitted once
                 tests.append({"label": "E1 long", "world": "E1", "steps": long_, "seed": test_seed,
                               "record": True, "teacher": t1})
-            jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, {"config": config},
+            jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, {"config": config, "input_scaling": plan.input_scaling},
                                                        seed=seeds["nets"], index=k, tests=tests)
     jobs["inasy_e3_long"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed, record=True)
     e3_tests = []
@@ -74,7 +74,7 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
                       "teacher": t3, "drift_std": drift},
                      {"label": "E4" + suffix, "world": "E4", "steps": plan.e4_steps, "seed": test_seed,
                       "record": True, "probe_units": 7, "drift_std": drift}]
-    jobs["recna_e3"] = executor.submit(fit_and_test, d3, {"config": "RECNA1"}, seed=seeds["nets"], index=0,
+    jobs["recna_e3"] = executor.submit(fit_and_test, d3, {"config": "RECNA1", "input_scaling": plan.input_scaling}, seed=seeds["nets"], index=0,
                                        tests=e3_tests)
     jobs["inasy_e4"] = executor.submit(drive_trial, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
 

@@ -53,7 +53,7 @@ def test_fit_json_and_overrides(tmp_path, capsys):
     out = tmp_path / "model.npz"
     code = main(["fit", "--demo", demos[0], "--demo", demos[1], "--config", "recna1", "--size", "50",
                  "--pools", "0.4:0.2,0.6:1", "--spectral-radius", "0.8", "--ridge", "1e-4", "--washout", "50",
-                 "--form", "common", "--index", "2", "--seed", "7", "--out", str(out), "--json"])
+                 "--form", "common", "--input-scaling", "3", "--index", "2", "--seed", "7", "--out", str(out), "--json"])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     summary = json.loads(captured.out.strip().splitlines()[-1])
@@ -63,6 +63,7 @@ def test_fit_json_and_overrides(tmp_path, capsys):
     esn = ESN.load(out)
     assert esn.index == 2 and esn.training["ridge"] == 1e-4 and esn.training_nmse == summary["training_nmse"]
     assert abs(np.max(np.abs(np.linalg.eigvals(esn.W))) - 0.8) < 1e-6
+    assert summary["input_scaling"] == 3 and set(np.round(np.unique(np.abs(esn.W_in)), 6)) <= {0.0, 0.6}
 
 
 @pytest.mark.parametrize("make_demo, extra, message", [
@@ -78,6 +79,7 @@ def test_fit_json_and_overrides(tmp_path, capsys):
     (lambda p: write_demo(p), ["--pools", "0.5:0.1,0.4:1"], "sum to 1"),
     (lambda p: write_demo(p), ["--pools", "half"], "fraction:leak"),
     (lambda p: write_demo(p), ["--size", "0"], "size must be a positive integer"),
+    (lambda p: write_demo(p), ["--input-scaling", "-1"], "input_scaling"),
     (lambda p: write_demo(p), ["--ridge", "-1"], "ridge must be"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, make_demo, extra, message):

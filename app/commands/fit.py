@@ -31,6 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=int, help="override the number of reservoir units")
     parser.add_argument("--pools", help='override the pools, "fraction:leak,...", e.g. "0.5:0.1,0.5:1"')
     parser.add_argument("--spectral-radius", type=float, help="override the spectral radius (0.9)")
+    parser.add_argument("--input-scaling", type=float,
+                        help="multiply the paper's +-0.2 input weights by this (default 1; recna reproduce uses 3)")
     parser.add_argument("--form", choices=("paper", "common"), help="state update form (default paper)")
     parser.add_argument("--dtype", choices=("float32", "float64"), help="simulation dtype (default float32)")
     parser.add_argument("--ridge", type=float, default=1e-6, help="per-sample ridge (default 1e-6)")
@@ -72,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     summary: dict[str, Any] = {
         "command": NAME, "out": args.out, "demos": list(args.demo), "config": args.config,
         "size": config.size, "pools": format_pools(config.pools), "spectral_radius": config.spectral_radius,
+        "input_scaling": config.input_scaling,
         "form": config.form, "dtype": config.dtype, "seed": args.seed, "index": args.index,
         "ridge": args.ridge, "washout": args.washout, "state_noise": args.state_noise,
         "steps": total_steps, "training_steps": esn.training["training_steps"],
@@ -89,7 +92,7 @@ def _config_from_args(args: argparse.Namespace) -> ESNConfig:
     try:
         if args.pools is not None:
             overrides["pools"] = parse_pools(args.pools)
-        for name in ("size", "spectral_radius", "form", "dtype"):
+        for name in ("size", "spectral_radius", "input_scaling", "form", "dtype"):
             value = getattr(args, name)
             if value is not None:
                 overrides[name] = value

@@ -74,6 +74,7 @@ def test_record_fit_drive_and_reload(tmp_path):
         assert fit.wait(60) and fit.status == "done", fit.message
         (name,) = core.models
         assert 0 <= core.models[name].esn.training_nmse < 2
+        assert core.models[name].esn.config.input_scaling == 3.0   # as recna reproduce fits
         core.drive_with(name).result(5)
         t0 = core.total
         wait_for(lambda: core.total > t0 + 300, what="RECNA steps")

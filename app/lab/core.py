@@ -75,6 +75,7 @@ class FitSpec:
     size: int = 400
     pools: tuple[tuple[float, float], ...] = ((1.0, 1.0),)
     spectral_radius: float = 0.9
+    input_scaling: float = 3.0        # x the paper's +-0.2 input weights, as recna reproduce fits
     ridge: float = 1e-6
     washout: int = 100
     seed: int = 0
@@ -82,12 +83,13 @@ class FitSpec:
     def build(self):
         from reservoir import ESN
 
+        scaling = float(self.input_scaling)
         if self.preset.upper() in PRESETS:
-            return ESN.preset(self.preset.upper(), input_dim=INPUT_DIM, seed=int(self.seed))
+            return ESN.preset(self.preset.upper(), input_dim=INPUT_DIM, seed=int(self.seed), input_scaling=scaling)
         if self.preset != "custom":
             raise LabError(f"unknown model {self.preset!r}: choose RECNA1, RECNA2, RECNA3 or custom")
         return ESN(input_dim=INPUT_DIM, size=int(self.size), pools=self.pools,
-                   spectral_radius=float(self.spectral_radius), seed=int(self.seed))
+                   spectral_radius=float(self.spectral_radius), input_scaling=scaling, seed=int(self.seed))
 
 
 @dataclass

@@ -423,6 +423,8 @@ class Dashboard:
             self._size = gui.add_number("Size", initial_value=400, min=2, max=5000, step=1)
             self._pools = gui.add_text("Pools (fraction:leak,...)", initial_value="1:1")
             self._radius = gui.add_number("Spectral radius", initial_value=0.9, min=0.01, max=5.0, step=0.01)
+            self._scaling = gui.add_number("Input scaling", initial_value=3.0, min=0.0, max=100.0, step=0.1,
+                                           hint="x the paper's +-0.2 input weights (recna reproduce: 3)")
             self._ridge = gui.add_number("Ridge", initial_value=1e-6, min=0.0, max=1e3, step=1e-7)
             self._fit_seed = gui.add_number("Seed", initial_value=0, min=0, max=2**31 - 1, step=1)
             self._train_on = gui.add_dropdown("Train on", [NO_RECORDING])
@@ -492,7 +494,7 @@ class Dashboard:
 
         preset = self._preset.value
         spec = FitSpec(preset=preset, size=int(self._size.value), spectral_radius=float(self._radius.value),
-                       ridge=float(self._ridge.value), seed=int(self._fit_seed.value),
+                       input_scaling=float(self._scaling.value), ridge=float(self._ridge.value), seed=int(self._fit_seed.value),
                        pools=parse_pools(self._pools.value) if preset == "custom" else ((1.0, 1.0),))
         self.core.fit(recording, spec)
         self._fit_md.content = f"fitting {preset} on {recording} ..."

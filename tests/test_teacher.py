@@ -219,17 +219,22 @@ def test_occluded_aversive_is_off_by_default_and_gated_by_attraction():
         InasyParams(occluded_aversive_gate=-1.0)
 
 
-def test_teacher_files_without_the_occluded_options_load_with_them_off(learned, tmp_path):
+def load_without_params(t, tmp_path, keys):
+    """Save ``t``, drop ``keys`` from the file's params (as a file written before they existed), load it."""
     import json
-    t, _ = learned
     path = save_teacher(t, tmp_path / "t.npz", seed=11, world_name="E1")
     with np.load(path, allow_pickle=False) as z:
         weights, meta = z["weights"], json.loads(str(z["meta"]))
-    for key in ("occluded_aversive", "occluded_aversive_gate", "frontal_reflex", "frontal_reflex_p0",
-                "frontal_reflex_deg", "frontal_reflex_occluded_only"):
+    for key in keys:
         del meta["params"][key]
     np.savez(tmp_path / "old.npz", weights=weights, meta=np.array(json.dumps(meta)))
-    old = load_teacher(tmp_path / "old.npz", rng=np.random.default_rng(0))
+    return load_teacher(tmp_path / "old.npz", rng=np.random.default_rng(0))
+
+
+def test_teacher_files_without_the_occluded_options_load_with_them_off(learned, tmp_path):
+    t, _ = learned
+    old = load_without_params(t, tmp_path, ("occluded_aversive", "occluded_aversive_gate", "frontal_reflex",
+                                            "frontal_reflex_p0", "frontal_reflex_deg", "frontal_reflex_occluded_only"))
     assert old.params.occluded_aversive == 0.0 and old.params.occluded_aversive_gate == 0.0
     assert old.params.frontal_reflex == 0.0
     assert old.params == t.params
@@ -310,13 +315,7 @@ def test_after_a_capture_the_escape_turn_takes_the_given_side_and_keeps_it():
 
 
 def test_teacher_files_without_the_escape_side_load_with_it_off(learned, tmp_path):
-    import json
     t, _ = learned
-    path = save_teacher(t, tmp_path / "t.npz", seed=11, world_name="E1")
-    with np.load(path, allow_pickle=False) as z:
-        weights, meta = z["weights"], json.loads(str(z["meta"]))
-    del meta["params"]["escape_side_after_capture"]
-    np.savez(tmp_path / "old.npz", weights=weights, meta=np.array(json.dumps(meta)))
-    old = load_teacher(tmp_path / "old.npz", rng=np.random.default_rng(0))
+    old = load_without_params(t, tmp_path, ("escape_side_after_capture",))
     assert old.params.escape_side_after_capture == 0.0
     assert old.params == replace(t.params, escape_side_after_capture=0.0)

@@ -50,6 +50,9 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     test_seed = seeds["test"]
     short, long_ = plan.short_test_steps, plan.long_test_steps
 
+    def fit_spec(config: str) -> dict:
+        return {"config": config, "input_scaling": plan.input_scaling}
+
     jobs: dict[str, Future] = {}
     jobs["inasy_e1_long"] = executor.submit(drive_trial, "E1", t1, steps=long_, seed=test_seed, record=True)
     for k in range(plan.teacher_runs):
@@ -63,7 +66,7 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
             if config == "RECNA1" and k == 0:  # the network of the long E1 test: fitted once
                 tests.append({"label": "E1 long", "world": "E1", "steps": long_, "seed": test_seed,
                               "record": True, "teacher": t1})
-            jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, {"config": config, "input_scaling": plan.input_scaling},
+            jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, fit_spec(config),
                                                        seed=seeds["nets"], index=k, tests=tests)
     jobs["inasy_e3_long"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed, record=True)
     e3_tests = []
@@ -74,7 +77,7 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
                       "teacher": t3, "drift_std": drift},
                      {"label": "E4" + suffix, "world": "E4", "steps": plan.e4_steps, "seed": test_seed,
                       "record": True, "probe_units": 7, "drift_std": drift}]
-    jobs["recna_e3"] = executor.submit(fit_and_test, d3, {"config": "RECNA1", "input_scaling": plan.input_scaling}, seed=seeds["nets"], index=0,
+    jobs["recna_e3"] = executor.submit(fit_and_test, d3, fit_spec("RECNA1"), seed=seeds["nets"], index=0,
                                        tests=e3_tests)
     jobs["inasy_e4"] = executor.submit(drive_trial, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
 

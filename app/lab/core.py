@@ -30,6 +30,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.episode import run_generators
+from app.experiments.plan import FULL
 from app.lab.jobs import Job, JobRunner
 from app.lab.store import LabStore, Recording, safe_name
 from sim import NO_EVENTS, Controller, Events, RobotParams, Simulator
@@ -75,7 +76,7 @@ class FitSpec:
     size: int = 400
     pools: tuple[tuple[float, float], ...] = ((1.0, 1.0),)
     spectral_radius: float = 0.9
-    input_scaling: float = 3.0        # x the paper's +-0.2 input weights, as recna reproduce fits
+    input_scaling: float = FULL.input_scaling   # x the paper's +-0.2 input weights, as recna reproduce fits
     ridge: float = 1e-6
     washout: int = 100
     seed: int = 0

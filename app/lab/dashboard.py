@@ -420,13 +420,15 @@ class Dashboard:
 
         with gui.add_folder("RECNA"):
             self._preset = gui.add_dropdown("Model", list(PRESETS) + ["custom"], initial_value="RECNA1")
-            self._size = gui.add_number("Size", initial_value=400, min=2, max=5000, step=1)
+            fit = FitSpec()
+            self._size = gui.add_number("Size", initial_value=fit.size, min=2, max=5000, step=1)
             self._pools = gui.add_text("Pools (fraction:leak,...)", initial_value="1:1")
-            self._radius = gui.add_number("Spectral radius", initial_value=0.9, min=0.01, max=5.0, step=0.01)
-            self._scaling = gui.add_number("Input scaling", initial_value=3.0, min=0.0, max=100.0, step=0.1,
-                                           hint="x the paper's +-0.2 input weights (recna reproduce: 3)")
-            self._ridge = gui.add_number("Ridge", initial_value=1e-6, min=0.0, max=1e3, step=1e-7)
-            self._fit_seed = gui.add_number("Seed", initial_value=0, min=0, max=2**31 - 1, step=1)
+            self._radius = gui.add_number("Spectral radius", initial_value=fit.spectral_radius, min=0.01, max=5.0,
+                                          step=0.01)
+            self._scaling = gui.add_number("Input scaling", initial_value=fit.input_scaling, min=0.0, max=100.0,
+                                           step=0.1, hint="x the paper's +-0.2 input weights (as recna reproduce)")
+            self._ridge = gui.add_number("Ridge", initial_value=fit.ridge, min=0.0, max=1e3, step=1e-7)
+            self._fit_seed = gui.add_number("Seed", initial_value=fit.seed, min=0, max=2**31 - 1, step=1)
             self._train_on = gui.add_dropdown("Train on", [NO_RECORDING])
             self._fit = gui.add_button("Fit", icon=viser.Icon.BRAIN)
             self._fit.on_click(self._cb(self._do_fit))

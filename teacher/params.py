@@ -146,9 +146,9 @@ class InasyParams:
             then never acts); blue walls are left to the learned weights.
         escape_side_after_capture: the side of the aversive episode that follows a capture
             (+1 left, -1 right, 0: no rule). A corner target is reached heading almost straight
-            into the corner (within 15-30 degrees of the bisector in E3 demos), where the walls
-            the target hid appear at once on both sides: the side taken from the sign of the
-            threat bearing then agreed with the shorter escape only 30-56 % of the time, a coin
+            into the corner (within 38 degrees of its bisector in 80 % of E3 captures, median
+            15-20), where the walls the target hid appear at once on both sides: the side taken
+            from the sign of the threat bearing then agreed with the shorter escape only 30-56 % of the time, a coin
             toss that an imitating student averages to going straight into the corner. With a
             side given, a capture starts that side's turn and keeps it (the bearing does not
             re-take it) until the aversive module falls silent or a contact starts; both sides

@@ -29,6 +29,15 @@ def _new(panel, w=800.0, h=500.0):
     return panel.editor.world
 
 
+def _new_with_rectangle(panel):
+    """Enter the editor, start a new 800 x 500 world and draw the rectangle (100, 100)-(200, 200)."""
+    panel._enter.value = True
+    _new(panel)
+    panel._tool.value = "Rectangle"
+    panel.click_at(100, 100)
+    panel.click_at(200, 200)
+
+
 def _refused(panel, n_before):
     new = panel.notices[n_before:]
     return [body for title, body, error in new if error]
@@ -100,11 +109,7 @@ def test_every_tool_adds_what_it_should(lab):
 
 def test_select_move_delete_undo_redo(lab):
     core, dash, panel = lab
-    panel._enter.value = True
-    _new(panel)
-    panel._tool.value = "Rectangle"
-    panel.click_at(100, 100)
-    panel.click_at(200, 200)
+    _new_with_rectangle(panel)
     panel._tool.value = "Select"
     panel.click_at(50, 450)
     assert panel.selection is None
@@ -146,11 +151,7 @@ def test_select_move_delete_undo_redo(lab):
 ])
 def test_a_refused_shape_is_notified_and_changes_nothing(lab, action, expected):
     core, dash, panel = lab
-    panel._enter.value = True
-    _new(panel)
-    panel._tool.value = "Rectangle"
-    panel.click_at(100, 100)
-    panel.click_at(200, 200)
+    _new_with_rectangle(panel)
     panel._tool.value = "Target"
     panel.click_at(600, 400)
     before, rev, n = panel.editor.world, panel.editor.revision, len(panel.notices)

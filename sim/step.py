@@ -30,6 +30,9 @@ class SimState:
         present: per target (world order), whether it is in the world now.
         respawn_at: per target, the step at which an absent target returns (-1: not scheduled).
         in_contact: inside a contact episode (a collision counts once per episode).
+        armed: per target, whether it can be captured. A target that returns while the robot is
+            inside its capture zone is not armed until the robot has left that zone, so one
+            visit is one capture (empty: every target armed).
     """
 
     x: float
@@ -39,6 +42,7 @@ class SimState:
     present: tuple[bool, ...]
     respawn_at: tuple[int, ...]
     in_contact: bool = False
+    armed: tuple[bool, ...] = ()
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -114,6 +118,8 @@ class Simulator:
         self._respawn = world.respawn
         self._zeros = np.zeros(self.params.n_sensors)
         self._present_cache: dict[tuple[bool, ...], np.ndarray] = {}
+        reach = self.params.radius + self.params.capture_margin
+        self._capture_zones = [(float(cx), float(cy), float(r) + reach) for cx, cy, r in self.arena.discs]
 
     def initial_state(self) -> SimState:
         x, y, heading = self.arena.world.start_pose
@@ -194,19 +200,22 @@ class Simulator:
         t = state.t + 1
         present = list(state.present)
         respawn_at = list(state.respawn_at)
+        armed = list(state.armed) if state.armed else [True] * len(present)
         respawned = []
         for i, due in enumerate(respawn_at):
             if not present[i] and 0 <= due <= t:
                 present[i] = True
                 respawn_at[i] = -1
                 respawned.append(i)
+                armed[i] = not self._in_capture_zone(i, x, y)
         captures = []
-        discs = self.arena.discs
-        for i in range(len(present)):
+        for i, (cx, cy, zone) in enumerate(self._capture_zones):
             if present[i]:
-                dx = discs[i, 0] - x
-                dy = discs[i, 1] - y
-                if math.hypot(dx, dy) <= p.radius + discs[i, 2] + p.capture_margin:
+                dx, dy = cx - x, cy - y
+                inside = math.hypot(dx, dy) <= zone
+                if not armed[i]:
+                    armed[i] = not inside
+                elif inside:
                     present[i] = False
                     captures.append(Capture(i, _wrap_deg(math.degrees(math.atan2(dy, dx)) - heading)))
                     if isinstance(self._respawn, tuple):
@@ -216,15 +225,22 @@ class Simulator:
             respawned.extend(range(len(present)))
             present = [True] * len(present)
             respawn_at = [-1] * len(present)
+            armed = [not self._in_capture_zone(i, x, y) for i in range(len(present))]
 
         new_state = SimState(x=x, y=y, heading=heading, t=t, present=tuple(present),
-                             respawn_at=tuple(respawn_at), in_contact=in_contact)
+                             respawn_at=tuple(respawn_at), in_contact=in_contact,
+                             armed=() if all(armed) else tuple(armed))
         if collision or blocked or captures or respawned:
             events = Events(collision=collision, collision_bearing=bearing, blocked=blocked,
                             captures=tuple(captures), respawned=tuple(respawned))
         else:
             events = NO_EVENTS
         return new_state, self.sense(new_state, rng), events
+
+    def _in_capture_zone(self, index: int, x: float, y: float) -> bool:
+        """Whether the body at (x, y) is within ``capture_margin`` of target ``index``'s disc."""
+        cx, cy, zone = self._capture_zones[index]
+        return math.hypot(cx - x, cy - y) <= zone
 
     def with_params(self, **changes) -> "Simulator":
         return Simulator(self.world, replace(self.params, **changes))

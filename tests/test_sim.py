@@ -343,6 +343,38 @@ def test_all_captured_respawns_every_target_together():
     assert state.present == (True, True, True) and state.respawn_at == (-1, -1, -1)
 
 
+def test_a_target_that_returns_under_the_robot_waits_until_the_robot_has_left():
+    """All-captured: the last target returns while the robot is on it; it is not captured
+    again at once (one visit, one capture), but it is once the robot has left and come back."""
+    world = make_world(entities=[target(300, 300), target(700, 300)], respawn="all-captured")
+    sim = Simulator(world)
+    rng = np.random.default_rng(0)
+    state, _, _ = approach(sim, sim.initial_state(), 0, rng)
+    state, _, ev = approach(sim, state, 1, rng)
+    assert [c.index for c in ev.captures] == [1] and ev.respawned == (0, 1)
+    assert state.armed == (True, False)
+    state, _, ev = sim.step(state, 0.0, rng)                     # still within target 1's zone
+    assert ev.captures == () and state.present == (True, True)
+    for _ in range(30):                                          # drive on, out of the zone
+        state, _, ev = sim.step(state, 0.0, rng)
+        assert ev.captures == ()
+    assert state.armed == ()
+    state, _, ev = approach(sim, state, 1, rng)
+    assert [c.index for c in ev.captures] == [1]
+
+
+def test_a_timed_target_that_returns_under_a_resting_robot_is_not_captured_until_it_leaves():
+    sim = Simulator(make_world(start=(100, 100, 0), entities=[target(500, 500)], respawn={"after": [3, 3]}))
+    rng = np.random.default_rng(0)
+    state, _, ev = approach(sim, sim.initial_state(), 0, rng)
+    assert len(ev.captures) == 1
+    for _ in range(5):                                           # blocked against nothing: keep it in place
+        state, _, ev = sim.step(replace(state, x=466.0, y=500.0), 0.0, rng)
+        state = replace(state, x=466.0, y=500.0)
+        assert ev.captures == ()
+    assert state.present == (True,) and state.armed == (False,)
+
+
 def test_e3_all_captured_in_the_builtin_world():
     sim = Simulator(load_world("E3"))
     rng = np.random.default_rng(0)

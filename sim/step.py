@@ -29,10 +29,9 @@ class SimState:
         t: steps taken.
         present: per target (world order), whether it is in the world now.
         respawn_at: per target, the step at which an absent target returns (-1: not scheduled).
+            A target due while the robot is inside its capture zone returns in the first step
+            after the robot has left that zone, so one visit is one capture.
         in_contact: inside a contact episode (a collision counts once per episode).
-        armed: per target, whether it can be captured. A target that returns while the robot is
-            inside its capture zone is not armed until the robot has left that zone, so one
-            visit is one capture (empty: every target armed).
     """
 
     x: float
@@ -42,7 +41,6 @@ class SimState:
     present: tuple[bool, ...]
     respawn_at: tuple[int, ...]
     in_contact: bool = False
-    armed: tuple[bool, ...] = ()
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -200,36 +198,32 @@ class Simulator:
         t = state.t + 1
         present = list(state.present)
         respawn_at = list(state.respawn_at)
-        armed = list(state.armed) if state.armed else [True] * len(present)
         respawned = []
         for i, due in enumerate(respawn_at):
-            if not present[i] and 0 <= due <= t:
+            if not present[i] and 0 <= due <= t and not self._in_capture_zone(i, x, y):
                 present[i] = True
                 respawn_at[i] = -1
                 respawned.append(i)
-                armed[i] = not self._in_capture_zone(i, x, y)
         captures = []
         for i, (cx, cy, zone) in enumerate(self._capture_zones):
             if present[i]:
                 dx, dy = cx - x, cy - y
-                inside = math.hypot(dx, dy) <= zone
-                if not armed[i]:
-                    armed[i] = not inside
-                elif inside:
+                if math.hypot(dx, dy) <= zone:
                     present[i] = False
                     captures.append(Capture(i, _wrap_deg(math.degrees(math.atan2(dy, dx)) - heading)))
                     if isinstance(self._respawn, tuple):
                         low, high = self._respawn
                         respawn_at[i] = t + int(rng.integers(low, high + 1))
         if captures and self._respawn == "all-captured" and not any(present):
-            respawned.extend(range(len(present)))
-            present = [True] * len(present)
-            respawn_at = [-1] * len(present)
-            armed = [not self._in_capture_zone(i, x, y) for i in range(len(present))]
+            for i in range(len(present)):
+                if self._in_capture_zone(i, x, y):
+                    respawn_at[i] = t + 1
+                else:
+                    present[i] = True
+                    respawned.append(i)
 
         new_state = SimState(x=x, y=y, heading=heading, t=t, present=tuple(present),
-                             respawn_at=tuple(respawn_at), in_contact=in_contact,
-                             armed=() if all(armed) else tuple(armed))
+                             respawn_at=tuple(respawn_at), in_contact=in_contact)
         if collision or blocked or captures or respawned:
             events = Events(collision=collision, collision_bearing=bearing, blocked=blocked,
                             captures=tuple(captures), respawned=tuple(respawned))

@@ -180,3 +180,13 @@ def test_recna_drift_is_off_by_default_and_seeded(tmp_path, reflex_demo):
     np.testing.assert_array_equal(drifted, turns(2.0, 4))
     assert not np.array_equal(plain, drifted)
     assert np.all(np.abs(drifted) <= 15.0)
+
+
+def test_excess_p_value_separates_few_events_from_many():
+    from app.experiments.report import excess_p_value
+
+    assert excess_p_value(5, 1, 2.0) > 0.3          # 5 against 1: too few to say the rate is > 2x
+    assert excess_p_value(50, 10, 2.0) < 0.01       # 50 against 10: clearly above 2x
+    assert excess_p_value(8, 0, 1.5) < 0.05         # 8 against none: above 1.5x
+    assert excess_p_value(0, 0, 2.0) == 1.0
+    assert excess_p_value(2, 1, 2.0) == pytest.approx(20 / 27)   # 3 (2/3)^2 (1/3) + (2/3)^3

@@ -339,40 +339,44 @@ def test_all_captured_respawns_every_target_together():
     assert ev == NO_EVENTS                                       # nothing returns on its own
     state, _, ev = approach(sim, state, 2, rng)
     assert [c.index for c in ev.captures] == [2]
-    assert ev.respawned == (0, 1, 2)
-    assert state.present == (True, True, True) and state.respawn_at == (-1, -1, -1)
+    assert ev.respawned == (0, 1)                                # 2 waits: the robot is on it
+    assert state.present == (True, True, False) and state.respawn_at == (-1, -1, state.t + 1)
 
 
-def test_a_target_that_returns_under_the_robot_waits_until_the_robot_has_left():
-    """All-captured: the last target returns while the robot is on it; it is not captured
-    again at once (one visit, one capture), but it is once the robot has left and come back."""
+def test_the_last_target_returns_only_once_the_robot_has_left_its_zone():
+    """All-captured: the other targets return at once; the one just taken, under the robot,
+    returns in the first step the robot is out of its capture zone (one visit, one capture)."""
     world = make_world(entities=[target(300, 300), target(700, 300)], respawn="all-captured")
     sim = Simulator(world)
     rng = np.random.default_rng(0)
     state, _, _ = approach(sim, sim.initial_state(), 0, rng)
     state, _, ev = approach(sim, state, 1, rng)
-    assert [c.index for c in ev.captures] == [1] and ev.respawned == (0, 1)
-    assert state.armed == (True, False)
-    state, _, ev = sim.step(state, 0.0, rng)                     # still within target 1's zone
-    assert ev.captures == () and state.present == (True, True)
+    assert [c.index for c in ev.captures] == [1] and ev.respawned == (0,)
+    assert state.present == (True, False)
+    zone = P.radius + 20 + P.capture_margin
+    returned = None
     for _ in range(30):                                          # drive on, out of the zone
         state, _, ev = sim.step(state, 0.0, rng)
         assert ev.captures == ()
-    assert state.armed == ()
+        if ev.respawned:
+            returned = math.hypot(state.x - 700, state.y - 300)
+            break
+    assert ev.respawned == (1,) and state.present == (True, True)
+    assert zone < returned <= zone + P.speed
     state, _, ev = approach(sim, state, 1, rng)
     assert [c.index for c in ev.captures] == [1]
 
 
-def test_a_timed_target_that_returns_under_a_resting_robot_is_not_captured_until_it_leaves():
+def test_a_timed_target_due_under_a_resting_robot_waits_until_it_leaves():
     sim = Simulator(make_world(start=(100, 100, 0), entities=[target(500, 500)], respawn={"after": [3, 3]}))
     rng = np.random.default_rng(0)
     state, _, ev = approach(sim, sim.initial_state(), 0, rng)
     assert len(ev.captures) == 1
-    for _ in range(5):                                           # blocked against nothing: keep it in place
-        state, _, ev = sim.step(replace(state, x=466.0, y=500.0), 0.0, rng)
-        state = replace(state, x=466.0, y=500.0)
-        assert ev.captures == ()
-    assert state.present == (True,) and state.armed == (False,)
+    for _ in range(5):                                           # held on the target's spot
+        state, _, ev = sim.step(replace(state, x=460.0, y=500.0), 0.0, rng)
+        assert ev == NO_EVENTS and state.present == (False,)
+    state, _, ev = sim.step(replace(state, x=400.0, y=500.0, heading=180.0), 0.0, rng)
+    assert ev.respawned == (0,) and state.present == (True,)
 
 
 def test_e3_all_captured_in_the_builtin_world():
@@ -383,7 +387,7 @@ def test_e3_all_captured_in_the_builtin_world():
     for i in range(n):
         state, _, ev = approach(sim, state, i, rng)
         assert any(c.index == i for c in ev.captures)
-    assert ev.respawned == tuple(range(n)) and all(state.present)
+    assert ev.respawned == tuple(range(n - 1)) and state.present == (True,) * (n - 1) + (False,)
 
 
 def test_capture_bearing():

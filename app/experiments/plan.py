@@ -19,8 +19,10 @@ class Plan:
         e4_steps: the E4 run with the reappearing target.
         input_scaling: the factor on every fitted reservoir's input weights (the paper's
             +-0.2 entries times this). The paper calls the input weights "not critical"; here
-            they are: over learning seeds 1-6 the E3 student (RECNA1, 3 x 30k-step tests) had
-            0.22 collisions per capture at 1 and 0.06 at 3 (0.08-0.10 at 2-5), and over seeds
+            they are: over learning seeds 1-6 the E3 student (RECNA1, 3 x 30k-step tests, no
+            drift) had 0.15 collisions per capture at 1 and 0.09 at 3, and captured 498 against
+            906 times (before the simulator stopped counting double captures: 0.22 and 0.06,
+            0.08-0.10 at 2-5), and over seeds
             1-4 E1 students collided 28 times in 20 x 10k steps at 1 against 7 at 3, E2 22
             against 24 (docs/reservoir.md, "Input scaling").
         student_drift_deg: the exploration drift (std, degrees) of the second RECNA run in E3

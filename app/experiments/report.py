@@ -98,6 +98,30 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def excess_p_value(count: int, reference: int, ratio: float) -> float:
+    """How surprising ``count`` events are against ``reference`` events (equal exposure) if the
+    true rate were exactly ``ratio`` times the reference's.
+
+    Given the total n = count + reference, two Poisson counts split binomially: under the
+    hypothesis, count ~ Binomial(n, ratio / (1 + ratio)). Returns P(X >= count), one-sided; a
+    large value means the counts are too few to say the ratio was exceeded.
+    """
+    from scipy.stats import binom
+
+    n = count + reference
+    if n == 0:
+        return 1.0
+    return float(binom.sf(count - 1, n, ratio / (1.0 + ratio)))
+
+
+def _count_evidence(count: int, reference: int, ratio: float) -> str:
+    p = excess_p_value(count, reference, ratio)
+    verdict = ("so RECNA's rate is above that bar, not only its count" if p < 0.05 else
+               "so these counts are too few to tell whether RECNA's rate is above that bar")
+    return (f"If RECNA's rate were exactly {ratio:g} x INASY's, a split of {count + reference} events "
+            f"this uneven or more would happen with probability {p:.2g} (one-sided binomial test), {verdict}.")
+
+
 def explain(results: dict[str, Any]) -> list[str]:
     """Plain statements of what the numbers show where a requirement failed."""
     out = []
@@ -109,7 +133,9 @@ def explain(results: dict[str, Any]) -> list[str]:
                    f"{long_['INASY']['collisions']} in the long test; the paper's INASY had 8 per 100,000 steps), "
                    f"so a ratio to it holds only if RECNA1 never collides; RECNA1 had "
                    f"{sum(n['RECNA1_networks']['values']):.0f} collisions over its {len(n['RECNA1_networks']['values'])} "
-                   f"networks and {long_['RECNA1']['collisions']} in the long test.")
+                   f"networks and {long_['RECNA1']['collisions']} in the long test. "
+                   + _count_evidence(round(sum(n['RECNA1_networks']['values'])),
+                                     round(sum(n['INASY_runs']['values'])), 1.5))
     t4 = results["table4"]
     if "E3: RECNA captures vs INASY" in failed:
         out.append(f"E3 without drift: RECNA covered {t4['RECNA']['coverage']:.0%} of E3 against INASY's "
@@ -119,12 +145,15 @@ def explain(results: dict[str, Any]) -> list[str]:
     for key, label in (("RECNA", "RECNA"), ("RECNA_drift", "RECNA with drift")):
         row = t4.get(key)
         if row and f"E3: {label} collisions vs INASY" in failed and row["collisions"]:
-            out.append(f"E3, {label}: {row.get('collisions_after_captures', 0)} of its {row['collisions']} collisions "
-                       "came within 20 steps after a capture (INASY: "
-                       f"{t4['INASY'].get('collisions_after_captures', 0)}). Facing the walls behind a vanished corner "
-                       "target the teacher turns at the full 15 degrees a step to its escape side; the student's "
-                       "turn there is a regression's smoothed version of it, and a turning circle wider than the "
-                       "teacher's can sweep into the corner's wall (docs/teacher.md).")
+            after, total = row.get("collisions_after_captures", 0), row["collisions"]
+            text = (f"E3, {label}: {after} of its {total} collisions came within 20 steps after a capture "
+                    f"(INASY: {t4['INASY'].get('collisions_after_captures', 0)} of {t4['INASY']['collisions']}). ")
+            if 2 * after >= total:
+                text += ("Facing the walls behind a vanished corner target the teacher turns at the full 15 "
+                         "degrees a step to its escape side; the student's turn there is a regression's smoothed "
+                         "version of it, and a turning circle wider than the teacher's can sweep into the "
+                         "corner's wall (docs/teacher.md). ")
+            out.append(text + _count_evidence(total, t4["INASY"]["collisions"], 2.0))
     e4 = results["e4"]
     if "E4: RECNA (trained in E3) reaches the reappearing target" in failed:
         out.append(f"E4 without drift: RECNA never reached the target (coverage {e4['RECNA']['coverage']:.0%}): "

@@ -8,7 +8,15 @@ File format ``recna-demo`` version 1 (an ``.npz``, no pickle; see ``docs/teacher
 * ``pose`` (T, 3) float64: x, y, heading where ``inputs[t]`` was sensed (before step t);
 * ``collision``, ``capture`` (T,) bool: step t produced a collision / at least one capture;
 * ``meta``: a JSON string (format, format_version, world, world_sha256, seed, teacher,
-  teacher_sha256, teacher_steps_learned, robot, steps, requested_steps, chunk, complete).
+  teacher_sha256, teacher_steps_learned, driver, driver_sha256, robot, steps, requested_steps,
+  chunk, complete).
+
+A demonstration normally records the teacher driving. With a ``driver`` (data aggregation, as in
+DAgger) another controller, e.g. a fitted reservoir, moves the robot while the frozen teacher is
+asked at every step what it would command on the same observation (seeing the events of the step
+before, as if it drove); ``turn`` holds those commands and ``pose`` the driver's path, so fitting on
+it teaches the teacher's answer in the states the student itself reaches. ``driver`` is null when
+the teacher drove.
 
 Writing: every ``chunk`` steps the whole recording so far is rewritten atomically (temporary
 file, fsync, rename) with ``complete: false``; the last write has ``complete: true``. A killed
@@ -75,11 +83,14 @@ def world_sha256(world: World) -> str:
 def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.Generator,
                 out_path: str | os.PathLike, *, meta_extra: dict[str, Any] | None = None,
                 chunk: int = 5000, progress: Callable[[int], None] | None = None,
-                should_stop: Callable[[], bool] | None = None) -> Path:
+                should_stop: Callable[[], bool] | None = None,
+                driver: Controller | None = None) -> Path:
     """Run the frozen ``teacher`` for ``steps`` steps and save the demonstration to ``out_path``.
 
     Args:
         rng: the simulator's generator (the teacher holds its own).
+        driver: if given, this controller moves the robot and the teacher only labels: ``turn[t]``
+            is what the teacher commands on observation t (module docstring).
         meta_extra: merged into the metadata (e.g. ``{"seed": 3}``); its keys win.
         chunk: rewrite the file (atomically) with everything so far every ``chunk`` steps.
         progress: called with the number of steps done.
@@ -100,10 +111,20 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
     collision = np.zeros(steps, dtype=bool)
     capture = np.zeros(steps, dtype=bool)
 
+    label = None
+    if driver is not None:
+        from app.compare import TeacherShadow
+
+        label = TeacherShadow(teacher, steps)
+
     def watch(t, state, observation, turn, events, new_state):
         inputs[t, :n] = observation.distance
         inputs[t, n:] = observation.colour
-        turns[t] = turn
+        if label is None:
+            turns[t] = turn
+        else:
+            label(t, state, observation, turn, events, new_state)
+            turns[t] = label.turns[t]
         poses[t, 0] = state.x
         poses[t, 1] = state.y
         poses[t, 2] = state.heading
@@ -116,6 +137,8 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
             "teacher": getattr(teacher, "name", type(teacher).__name__),
             "teacher_sha256": getattr(teacher, "source_sha256", None),
             "teacher_steps_learned": getattr(teacher, "steps_learned", None),
+            "driver": None if driver is None else getattr(driver, "name", type(driver).__name__),
+            "driver_sha256": None if driver is None else getattr(driver, "source_sha256", None),
             "robot": sim.params.to_dict(), "requested_steps": int(steps), "chunk": int(chunk)}
     meta.update(meta_extra or {})
     out_path = Path(out_path)
@@ -131,7 +154,7 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         if progress is not None:
             progress(done)
 
-    result = run_episode(sim, teacher, steps, rng, watchers=(watch,), progress=on_progress,
+    result = run_episode(sim, driver or teacher, steps, rng, watchers=(watch,), progress=on_progress,
                          progress_every=math.gcd(chunk, 1000), should_stop=should_stop)
     write(result.steps, True)
     if progress is not None and result.steps % math.gcd(chunk, 1000):
@@ -188,7 +211,8 @@ def describe(demo: Demo) -> str:
     m = demo.meta
     return (f"{demo.steps:,} steps in {m.get('world')} (seed {m.get('seed')}), "
             f"{int(demo.collision.sum())} collisions, {int(demo.capture.sum())} capture steps, "
-            f"{'complete' if demo.complete else 'incomplete'}")
+            f"{'complete' if demo.complete else 'incomplete'}"
+            + (f", driven by {m['driver']} and labelled by the teacher" if m.get("driver") else ""))
 
 
 __all__ = ["DEMO_FORMAT", "DEMO_KEYS", "DEMO_VERSION", "Demo", "DemoFileError", "describe",

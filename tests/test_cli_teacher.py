@@ -65,6 +65,33 @@ def test_record_end_to_end(teacher_file, tmp_path, capsys):
     assert demo.meta["seed"] == 4 and demo.meta["teacher_sha256"] and demo.meta["teacher_steps_learned"] == 3000
 
 
+def test_record_with_a_driver_labels_the_drivers_path_with_the_teachers_commands(teacher_file, tmp_path, capsys):
+    """Data aggregation: a fitted model drives, the frozen teacher's would-be commands are recorded."""
+    from app.compare import TeacherShadow
+    from app.episode import run_episode, run_generators
+    from sim import Simulator
+    from worlds import load_world
+
+    demo, model, agg = tmp_path / "d.npz", tmp_path / "m.npz", tmp_path / "agg.npz"
+    assert main(["record", "--world", "E1", "--teacher", str(teacher_file), "--steps", "1500", "--seed", "4",
+                 "--out", str(demo)]) == 0
+    assert main(["fit", "--demo", str(demo), "--size", "60", "--out", str(model)]) == 0
+    assert main(["record", "--world", "E1", "--teacher", str(teacher_file), "--driver", str(model),
+                 "--steps", "800", "--seed", "6", "--out", str(agg), "--json"]) == 0
+    assert last_json(capsys)["driver"] == str(model)
+    recorded = load_demo(agg)
+    assert recorded.meta["driver_file"] == str(model) and len(recorded.meta["driver_sha256"]) == 64
+
+    # The same run by hand: the model drives, a teacher with the run's controller generator watches.
+    sim_rng, ctrl_rng = run_generators(6)
+    shadow = TeacherShadow(load_controller(str(teacher_file), rng=ctrl_rng), 800)
+    driven = run_episode(Simulator(load_world("E1")), load_controller(str(model), rng=np.random.default_rng(0)),
+                         800, sim_rng, watchers=[shadow], record=True)
+    np.testing.assert_array_equal(recorded.pose[1:, :2], driven.poses[:-1, :2])  # the driver's path
+    np.testing.assert_array_equal(recorded.turn, shadow.turns.astype(np.float32))  # the teacher's labels
+    assert not np.allclose(recorded.turn, driven.turns)                          # not the driver's turns
+
+
 @pytest.mark.parametrize("argv, needle", [
     (["eval", "--world", "E1", "--controller", "reflex", "--steps", "0", "--seed", "1"], "--steps"),
     (["eval", "--world", "E1", "--controller", "reflex", "--steps", "-5", "--seed", "1"], "--steps"),
@@ -73,6 +100,8 @@ def test_record_end_to_end(teacher_file, tmp_path, capsys):
     (["eval", "--world", "E9", "--controller", "reflex", "--steps", "10", "--seed", "1"], "E9"),
     (["eval", "--world", "E1", "--controller", "nope.npz", "--steps", "10", "--seed", "1"], "nope.npz"),
     (["record", "--world", "E1", "--teacher", "nope.npz", "--steps", "10", "--seed", "1", "--out", "x.npz"], "nope.npz"),
+    (["record", "--world", "E1", "--teacher", "reflex", "--driver", "gone.npz", "--steps", "10", "--seed", "1",
+      "--out", "x.npz"], "gone.npz"),
     (["teach", "--world", "E1", "--steps", "10", "--seed", "1", "--out", "x.npz", "--from", "nope.npz"], "nope.npz"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path, monkeypatch):

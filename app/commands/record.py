@@ -4,17 +4,21 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from app.commands.teach import positive_int, seed_int
-from app.controllers import ControllerFileError, load_controller
+from app.controllers import BUILTIN_SPECS, ControllerFileError, load_controller
 from app.demo import DemoFileError, describe, load_demo, record_demo
 from app.episode import run_generators
 from app.output import emit, progress
 from sim import RobotParams, Simulator
 from teacher import TeacherFileError
+from teacher.io import file_sha256
 from worlds import WorldError, load_world
 
 NAME = "record"
-HELP = "Record a demonstration (.npz) of a frozen teacher for imitation learning."
+HELP = ("Record a demonstration (.npz) of a frozen teacher for imitation learning; with --driver, "
+        "another controller drives and the teacher labels (data aggregation).")
 ERRORS = (WorldError, TeacherFileError, ControllerFileError, DemoFileError)
 
 
@@ -24,9 +28,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", required=True, type=positive_int, metavar="N", help="steps to record")
     parser.add_argument("--seed", required=True, type=seed_int, metavar="S", help="seed of the run")
     parser.add_argument("--out", required=True, metavar="DEMO.npz", help="where to save the demonstration")
+    parser.add_argument("--driver", metavar="CONTROLLER",
+                        help="a model or teacher file (or 'reflex') that moves the robot instead of the "
+                             "teacher; the teacher's commands on what the robot senses are recorded")
     parser.add_argument("--chunk", type=positive_int, default=5000, metavar="K",
                         help="rewrite the file with everything so far every K steps (default 5000)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+
+def driver_generator(seed: int) -> np.random.Generator:
+    """The driver's generator: the third child of the run's seed (the first two are the
+    simulator's and the teacher's, ``run_generators``)."""
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
 
 
 def run(args: argparse.Namespace) -> int:
@@ -34,12 +47,18 @@ def run(args: argparse.Namespace) -> int:
     sim = Simulator(world, RobotParams())
     sim_rng, ctrl_rng = run_generators(args.seed)
     teacher = load_controller(args.teacher, rng=ctrl_rng)
+    meta = {"seed": args.seed, "teacher_file": str(args.teacher)}
+    driver = None
+    if args.driver:
+        driver = load_controller(args.driver, rng=driver_generator(args.seed))
+        meta.update(driver_file=str(args.driver),
+                    driver_sha256=None if args.driver in BUILTIN_SPECS else file_sha256(args.driver))
     with progress(args.steps, f"record {world.name}") as bar:
-        path = record_demo(sim, teacher, args.steps, sim_rng, args.out, chunk=args.chunk,
-                           meta_extra={"seed": args.seed, "teacher_file": str(args.teacher)},
-                           progress=lambda done: bar.update(done - bar.n))
+        path = record_demo(sim, teacher, args.steps, sim_rng, args.out, chunk=args.chunk, meta_extra=meta,
+                           progress=lambda done: bar.update(done - bar.n), driver=driver)
     demo = load_demo(path)
     summary = {"out": str(path), "world": world.name, "seed": args.seed, "teacher": str(args.teacher),
+               "driver": args.driver,
                "steps": demo.steps, "collisions": int(demo.collision.sum()),
                "captures": int(demo.capture.sum()), "complete": demo.complete}
     emit(summary, f"recorded {describe(demo)} -> {path}", as_json=args.json)

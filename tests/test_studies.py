@@ -1,0 +1,27 @@
+"""The study scripts behind the docs' tables still run (tiny sizes; the numbers are not checked)."""
+
+import importlib
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # docs.studies.* by name, for the workers
+
+
+def load(name):
+    return importlib.import_module(f"docs.studies.{name}")
+
+
+@pytest.mark.parametrize("name, argv, expect", [
+    ("e1_students", ["--seeds", "1", "--nets", "1", "--settings", '[{"size": 40}]', "--learn-steps", "500",
+                     "--demo-steps", "400", "--test-steps", "200"], "E1 collisions"),
+    ("e3_students", ["--seeds", "1", "--drifts", "0,1", "--setting", '{"size": 40}', "--learn-steps", "500",
+                     "--demo-steps", "400", "--teacher-steps", "300", "--test-steps", "200"],
+     "total student, drift 1"),
+    ("e1_aggregation", ["--seeds", "1", "--nets", "1", "--rounds", "1", "--round-steps", "300",
+                        "--learn-steps", "500", "--demo-steps", "400", "--test-steps", "200"], "round 1:"),
+])
+def test_study_runs(name, argv, expect, tmp_path, capsys):
+    load(name).main(argv + ["--cache", str(tmp_path), "--workers", "1"])
+    assert expect in capsys.readouterr().out

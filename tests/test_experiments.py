@@ -37,6 +37,10 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
         nmse = results["table3"][config]["e1_nmse"]["values"]
         assert len(nmse) == results["plan"]["networks"] and all(0 < v < 1.5 for v in nmse)
     assert results["table4"]["INASY"]["steps"] == results["plan"]["long_test_steps"]
+    counted = {c["claim"]: c["p_value_at_bar"] for c in results["claims"] if "p_value_at_bar" in c}
+    assert any(k.startswith("E1: RECNA1 vs INASY") for k in counted)
+    assert any(k.startswith("E3: RECNA collisions") for k in counted)
+    assert all(0 <= p <= 1 for p in counted.values())
     report = (out / "report.md").read_text()
     assert "Table 3" in report and "Table 4" in report and "6.3 (7.66)" in report
     for name in results["figures"]:

@@ -19,6 +19,7 @@ import numpy as np
 from app.compare import collisions_after_captures, reappearance_delays
 from app.experiments.plan import Plan
 from app.experiments.prepare import teach_and_record
+from app.experiments.report import excess_p_value
 from app.experiments.trials import fit_and_test, drive_trial
 from worlds.fileio import atomic_savez, atomic_write_bytes
 
@@ -186,21 +187,30 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
     """Each claim of the issue's table: the measured value, the requirement, the goal, held or not."""
     claims = []
 
-    def claim(name, measured, required, goal, held_required, held_goal):
-        claims.append({"claim": name, "measured": measured, "required": required, "goal": goal,
-                       "required_held": bool(held_required), "goal_held": bool(held_goal)})
+    def claim(name, measured, required, goal, held_required, held_goal, counts=None):
+        entry = {"claim": name, "measured": measured, "required": required, "goal": goal,
+                 "required_held": bool(held_required), "goal_held": bool(held_goal)}
+        if counts is not None:
+            # (RECNA's events, INASY's, the bar's ratio), equal exposure: how likely a split this
+            # uneven is if RECNA's rate sat exactly at the bar (report.excess_p_value).
+            count, reference, ratio = counts
+            entry["p_value_at_bar"] = excess_p_value(int(count), int(reference), ratio)
+        claims.append(entry)
 
     e1 = r["e1_networks"]
     inasy_mean, recna_mean = e1["INASY_runs"]["mean"], e1["RECNA1_networks"]["mean"]
     claim("E1: RECNA1 vs INASY collisions (mean per short test)",
           f"RECNA1 {recna_mean:.2f} vs INASY {inasy_mean:.2f}",
           "RECNA1 <= 1.5 x INASY", "0 for every network",
-          recna_mean <= 1.5 * inasy_mean, max(e1["RECNA1_networks"]["values"]) == 0)
+          recna_mean <= 1.5 * inasy_mean, max(e1["RECNA1_networks"]["values"]) == 0,
+          counts=(round(sum(e1["RECNA1_networks"]["values"])), round(sum(e1["INASY_runs"]["values"])), 1.5)
+          if len(e1["RECNA1_networks"]["values"]) == len(e1["INASY_runs"]["values"]) else None)
     long_ = r["e1_long"]
     claim("E1 long test: RECNA1 collides less than INASY (paper: 0 vs 8 in 100,000 steps)",
           f"RECNA1 {long_['RECNA1']['collisions']} vs INASY {long_['INASY']['collisions']}",
           "RECNA1 <= 1.5 x INASY", "RECNA1 0",
-          long_["RECNA1"]["collisions"] <= 1.5 * long_["INASY"]["collisions"], long_["RECNA1"]["collisions"] == 0)
+          long_["RECNA1"]["collisions"] <= 1.5 * long_["INASY"]["collisions"], long_["RECNA1"]["collisions"] == 0,
+          counts=(long_["RECNA1"]["collisions"], long_["INASY"]["collisions"], 1.5))
     t3 = r["table3"]
     req = {"RECNA1": 10, "RECNA2": 6, "RECNA3": 6}
     goal = {"RECNA1": 6.3, "RECNA2": 4.7, "RECNA3": 3.5}
@@ -234,4 +244,5 @@ def _e3_claims(claim, label: str, inasy3: dict, recna3: dict) -> None:
           ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9)
     claim(f"E3: {label} collisions vs INASY", f"{recna3['collisions']} vs {inasy3['collisions']}",
           "<= 2 x INASY", "<= INASY", recna3["collisions"] <= 2 * max(inasy3["collisions"], 0),
-          recna3["collisions"] <= inasy3["collisions"])
+          recna3["collisions"] <= inasy3["collisions"],
+          counts=(recna3["collisions"], inasy3["collisions"], 2.0))

@@ -69,5 +69,20 @@ def test_lab_in_a_browser(tmp_path):
             other.get_by_text(f"driving: {core.driver_name}", exact=False).first.wait_for(timeout=20000)
             other.wait_for_timeout(2000)
             assert _blue_pixels(other.screenshot(path=str(ARTIFACTS / "lab-3-second-tab.png"))) > 5000
+            # Data aggregation: the model drives a recording the teacher labels; fit on both.
+            model = core.driver_name
+            wait_for(lambda: model in dash._rec_driver.options, what="the model offered as a driver")
+            dash._rec_driver.value = model
+            first = set(core.recordings)
+            page.get_by_role("button", name="Record").click()
+            wait_for(lambda: len(core.recordings) == 2, timeout=30, what="the aggregated recording")
+            (agg,) = set(core.recordings) - first
+            wait_for(lambda: agg in dash._also_train_on.options, what="recording offered to train on")
+            dash._train_on.value = next(iter(first))
+            dash._also_train_on.value = agg
+            page.get_by_role("button", name="Fit").click()
+            wait_for(lambda: len(core.models) == 2, timeout=60, what="a readout fitted on both")
+            page.get_by_text(" + ", exact=False).first.wait_for(timeout=20000)
+            page.screenshot(path=str(ARTIFACTS / "lab-4-aggregation.png"), full_page=True)
             ctx.close()
     assert lab_threads() == []

@@ -105,6 +105,39 @@ def test_record_fit_drive_and_reload(tmp_path):
         again.stop()
 
 
+def test_record_driven_by_a_model_and_fit_on_both(tmp_path):
+    """Data aggregation in the lab: a fitted model drives a recording the teacher labels, and a
+    fit on both recordings uses both."""
+    from app.demo import load_demo
+
+    core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
+    try:
+        job = core.record(400)
+        assert job.wait(30) and job.status == "done", job.message
+        (demo,) = core.recordings
+        fit = core.fit(demo, SMALL)
+        assert fit.wait(60) and fit.status == "done", fit.message
+        (model,) = core.models
+        core.drive_with(model).result(5)                 # the model drives live meanwhile
+        with pytest.raises(LabError, match="no fitted model"):
+            core.record(300, driver="nope")
+        job = core.record(300, driver=model)
+        assert job.wait(30) and job.status == "done", job.message
+        (agg,) = set(core.recordings) - {demo}
+        recorded = load_demo(core.recordings[agg].path)
+        assert recorded.meta["driver"] == model and recorded.steps == 300
+        both = core.fit([demo, agg], SMALL)
+        assert both.wait(60) and both.status == "done", both.message
+        (second,) = set(core.models) - {model}
+        notes = core.models[second].notes
+        assert notes["recordings"] == [demo, agg]
+        assert core.models[second].esn.training["training_sequences"] == 2
+        with pytest.raises(LabError, match="no recording called"):
+            core.fit([demo, "gone"], SMALL)
+    finally:
+        core.stop()
+
+
 def test_world_uploads(core, tmp_path):
     world_before = core.sim.world
     with pytest.raises(WorldError, match="malformed JSON"):

@@ -25,7 +25,7 @@ import time
 from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -649,13 +649,19 @@ class LabCore:
         return self.call(do)
 
     # ================================================================ jobs
-    def record(self, steps: int, *, name: str | None = None) -> Job:
-        """Record ``steps`` steps of the frozen teacher in the current world (a background job)."""
+    def record(self, steps: int, *, name: str | None = None, driver: str | None = None) -> Job:
+        """Record ``steps`` steps of the frozen teacher in the current world (a background job).
+
+        With ``driver``, the name of a fitted model, that model drives and the teacher labels every
+        step with what it would command (data aggregation, ``app.demo.record_demo``).
+        """
         steps = int(steps)
         if steps < 2:
             raise LabError(f"a recording needs at least 2 steps, got {steps}")
         if self.store is None:
             raise LabError("this lab has no data folder to record into")
+        if driver is not None and driver not in self.models:
+            raise LabError(f"no fitted model called {driver!r} to drive the recording")
         rng = self._rng()
 
         def work(job: Job) -> Recording:
@@ -663,9 +669,17 @@ class LabCore:
 
             frozen, sim, world, steps_learned = self.call(
                 lambda: (self._frozen_teacher(), self.sim, self.sim.world.name, self.steps_learned)).result(10)
-            path = self.store.unique_path("recordings", name or f"{world}-{steps}-{self.store.stamp()}", ".npz")
+            driving = None
+            if driver is not None:
+                from app.recna import RecnaController
+                from reservoir import ESN
+
+                # its own copy: the model may be driving the live robot at the same time
+                driving = RecnaController(ESN.load(self.store.folder("models") / f"{driver}.npz"), name=driver)
+            stem = f"{world}-{steps}" + ("-aggregated" if driver else "")   # the driver is in its meta
+            path = self.store.unique_path("recordings", name or f"{stem}-{self.store.stamp()}", ".npz")
             record_demo(sim, frozen, steps, rng, path,
-                        meta_extra={"seed": self.seed, "source": "recna lab"},
+                        meta_extra={"seed": self.seed, "source": "recna lab"}, driver=driving,
                         progress=lambda done: job.set_progress(done / steps), should_stop=job.should_stop)
             job.check()
             rec = self.store.recording_info(path)
@@ -674,37 +688,45 @@ class LabCore:
             job.message = f"{rec.name}: {rec.steps} steps, {rec.size / 1e6:.1f} MB"
             return rec
 
-        return self.jobs.submit("record", f"record {steps} steps", work)
+        label = f"record {steps} steps" + (f" driven by {driver}" if driver else "")
+        return self.jobs.submit("record", label, work)
 
-    def fit(self, recording: str, spec: FitSpec | None = None, *, name: str | None = None) -> Job:
-        """Fit a reservoir readout on a recording (a background job); the model is listed when done."""
+    def fit(self, recording: str | Sequence[str], spec: FitSpec | None = None, *,
+            name: str | None = None) -> Job:
+        """Fit a reservoir readout on one recording or several (each its own sequence with its own
+        washout); a background job, the model is listed when done."""
         spec = spec or FitSpec()
-        if recording not in self.recordings:
-            raise LabError(f"no recording called {recording!r}")
+        names = [recording] if isinstance(recording, str) else list(dict.fromkeys(recording))
+        if not names:
+            raise LabError("no recording to fit on")
+        for r in names:
+            if r not in self.recordings:
+                raise LabError(f"no recording called {r!r}")
         if self.store is None:
             raise LabError("this lab has no data folder")
         spec.build  # noqa: B018 - validated inside the job (building can take a moment)
-        rec = self.recordings[recording]
+        recs = [self.recordings[r] for r in names]
 
         def work(job: Job) -> ModelEntry:
             from app.demo import load_demo
 
             esn = spec.build()
             job.check()
-            demo = load_demo(rec.path)
-            U = np.asarray(demo.inputs, dtype=np.float32)
-            Y = np.asarray(demo.turn, dtype=np.float64)
-            washout = min(int(spec.washout), max(0, len(Y) - 2))
-            esn.fit(U, Y, washout=washout, ridge=float(spec.ridge), progress=job.set_progress)
+            demos = [load_demo(rec.path) for rec in recs]
+            washout = min(int(spec.washout), max(0, min(d.steps for d in demos) - 2))
+            esn.fit([(np.asarray(d.inputs, dtype=np.float32), np.asarray(d.turn, dtype=np.float64)) for d in demos],
+                    washout=washout, ridge=float(spec.ridge), progress=job.set_progress)
             job.check()
             label = spec.preset if spec.preset != "custom" else f"N{esn.size}"
-            model_name = safe_name(name or f"{label}-{rec.name}")
+            more = f"-x{len(recs)}" if len(recs) > 1 else ""        # fitted on this many recordings
+            model_name = safe_name(name or f"{label}-{recs[0].name}{more}")
             if model_name in self.models:
                 n = 2
                 while f"{model_name}-{n}" in self.models:
                     n += 1
                 model_name = f"{model_name}-{n}"
-            notes = {"recording": rec.name, "world": rec.world, "preset": spec.preset,
+            notes = {"recording": " + ".join(r.name for r in recs), "recordings": [r.name for r in recs],
+                     "world": recs[0].world, "preset": spec.preset,
                      "ridge": spec.ridge, "washout": washout, "seed": spec.seed,
                      "training_nmse": esn.training_nmse}
             self.store.save_model(esn, model_name, notes)
@@ -714,7 +736,7 @@ class LabCore:
             job.message = f"{model_name}: training NMSE {esn.training_nmse:.4f}"
             return entry
 
-        return self.jobs.submit("fit", f"fit {spec.preset} on {rec.name}", work)
+        return self.jobs.submit("fit", f"fit {spec.preset} on {' + '.join(names)}", work)
 
     def _job_finished(self, job: Job) -> None:
         if job.status == "done":

@@ -43,6 +43,8 @@ SPEEDS = {"real time (30/s)": 30.0, "100/s": 100.0, "300/s": 300.0, "1,000/s": 1
           "3,000/s": 3000.0, "as fast as possible": math.inf}
 UNIT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
 NO_RECORDING = "(no recordings yet)"
+NO_EXTRA = "(none)"
+TEACHER_DRIVES = "INASY (the teacher)"
 NO_MODEL = "(no fitted readouts yet)"
 NO_TEACHER = "(no saved teachers)"
 
@@ -410,8 +412,11 @@ class Dashboard:
 
         with gui.add_folder("Demonstrations"):
             self._rec_steps = gui.add_number("Steps to record", initial_value=30000, min=10, max=1_000_000, step=10)
+            self._rec_driver = gui.add_dropdown("Driven by", [TEACHER_DRIVES],
+                                                hint="a fitted model drives and the teacher labels each step "
+                                                     "(data aggregation); then fit on both recordings")
             self._record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD)
-            self._record.on_click(self._cb(lambda e: self.core.record(int(self._rec_steps.value))))
+            self._record.on_click(self._cb(self._do_record))
             self._rec_progress = gui.add_progress_bar(0.0, animated=False)
             self._recordings_md = gui.add_markdown("")
             self._rec_pick = gui.add_dropdown("Recording", [NO_RECORDING])
@@ -430,6 +435,7 @@ class Dashboard:
             self._ridge = gui.add_number("Ridge", initial_value=fit.ridge, min=0.0, max=1e3, step=1e-7)
             self._fit_seed = gui.add_number("Seed", initial_value=fit.seed, min=0, max=2**31 - 1, step=1)
             self._train_on = gui.add_dropdown("Train on", [NO_RECORDING])
+            self._also_train_on = gui.add_dropdown("Also train on", [NO_EXTRA])
             self._fit = gui.add_button("Fit", icon=viser.Icon.BRAIN)
             self._fit.on_click(self._cb(self._do_fit))
             self._fit_progress = gui.add_progress_bar(0.0, animated=False)
@@ -488,18 +494,24 @@ class Dashboard:
             raise ValueError("no fitted readout yet: record a demonstration and press Fit first")
         self.core.drive_with(name)
 
+    def _do_record(self, event) -> None:
+        driver = self._rec_driver.value
+        self.core.record(int(self._rec_steps.value), driver=None if driver == TEACHER_DRIVES else driver)
+
     def _do_fit(self, event) -> None:
         recording = self._train_on.value
         if recording == NO_RECORDING:
             raise ValueError("no recording to train on: press Record first")
+        also = self._also_train_on.value
+        recordings = [recording] + ([also] if also not in (NO_EXTRA, recording) else [])
         from reservoir import parse_pools
 
         preset = self._preset.value
         spec = FitSpec(preset=preset, size=int(self._size.value), spectral_radius=float(self._radius.value),
                        input_scaling=float(self._scaling.value), ridge=float(self._ridge.value), seed=int(self._fit_seed.value),
                        pools=parse_pools(self._pools.value) if preset == "custom" else ((1.0, 1.0),))
-        self.core.fit(recording, spec)
-        self._fit_md.content = f"fitting {preset} on {recording} ..."
+        self.core.fit(recordings, spec)
+        self._fit_md.content = f"fitting {preset} on {' + '.join(recordings)} ..."
 
     def _do_save_teacher(self, event) -> None:
         path = self.core.save_teacher(self._teacher_name.value)
@@ -606,6 +618,11 @@ class Dashboard:
             if tuple(dd.options) != tuple(names):
                 dd.options = names
                 dd.value = keep if keep in names else names[-1]
+        extra = [NO_EXTRA] + [r.name for r in recs]
+        if tuple(self._also_train_on.options) != tuple(extra):
+            keep = self._also_train_on.value
+            self._also_train_on.options = extra
+            self._also_train_on.value = keep if keep in extra else NO_EXTRA
         rows = ["| recording | world | steps | MB |", "|---|---|---:|---:|"]
         rows += [f"| {r.name} | {r.world} | {r.steps:,} | {r.size / 1e6:.2f} |" for r in recs]
         self._recordings_md.content = "\n".join(rows) if recs else "_no recordings yet_"
@@ -615,6 +632,11 @@ class Dashboard:
             keep = self._readout.value
             self._readout.options = mnames
             self._readout.value = keep if keep in mnames else mnames[-1]
+        drivers = [TEACHER_DRIVES] + [m.name for m in models]
+        if tuple(self._rec_driver.options) != tuple(drivers):
+            keep = self._rec_driver.value
+            self._rec_driver.options = drivers
+            self._rec_driver.value = keep if keep in drivers else TEACHER_DRIVES
         mrows = ["| readout | units | NMSE | trained on |", "|---|---:|---:|---|"]
         for m in models:
             d = m.describe()

@@ -1,9 +1,9 @@
 """E3: teachers and their students over learning seeds, without and with an exploration drift.
 
 Per learning seed s: INASY learns E3 (``--learn-steps``), is tested for ``--teacher-steps``
-(seed s+100), records a demonstration (seed s+5); RECNA1 (seed 0, index 0, the setting on top of
-input scaling 3) is fitted on it and tested three times for ``--test-steps`` (seeds s+7, s+17,
-s+27) per drift. Prints per seed and in total: collisions / captures / collisions within 20 steps
+(seed s+100), records a demonstration (seed s+5); RECNA1 (seed 0, the setting on top of
+input scaling 3; ``--nets`` networks, indices 0, 1, ...) is fitted on it and each is tested three
+times for ``--test-steps`` (seeds s+7, s+17, s+27) per drift. Prints per seed and in total: collisions / captures / collisions within 20 steps
 after a capture. ``docs/teacher.md`` (session 3) and ``docs/reservoir.md`` ("Input scaling")
 were measured with the defaults and seeds 1-6.
 
@@ -35,11 +35,14 @@ def per_seed(job):
         return r["collisions"], r["captures"], collisions_after_captures(r["collision_steps"], r["capture_steps"])
 
     out = {"teacher": cell(teacher, a.teacher_steps, seed + 100)}
-    model = Path(tempfile.mkdtemp()) / "m.npz"
-    fit_model(str(demo), {"config": "RECNA1", "input_scaling": 3.0, **setting}, seed=0, index=0, out_path=str(model))
-    for d in drifts:
-        cells = [cell(model, a.test_steps, seed + k, d) for k in (7, 17, 27)]
-        out[f"student, drift {d:g}"] = tuple(sum(c[i] for c in cells) for i in range(3))
+    for index in range(a.nets):
+        model = Path(tempfile.mkdtemp()) / "m.npz"
+        fit_model(str(demo), {"config": "RECNA1", "input_scaling": 3.0, **setting}, seed=0, index=index,
+                  out_path=str(model))
+        for d in drifts:
+            cells = [cell(model, a.test_steps, seed + k, d) for k in (7, 17, 27)]
+            key = f"student, drift {d:g}"
+            out[key] = tuple(sum(c[i] for c in cells) + out.get(key, (0, 0, 0))[i] for i in range(3))
     return seed, out
 
 
@@ -48,6 +51,7 @@ def main(argv=None) -> None:
     add_run_arguments(ap, seeds="1,2,3,4,5,6", learn_steps=50_000)
     ap.add_argument("--setting", default="{}", help="a JSON dict on top of RECNA1, input scaling 3")
     ap.add_argument("--drifts", default="0,1")
+    ap.add_argument("--nets", type=int, default=1, help="networks per seed (indices 0..nets-1; default 1)")
     ap.add_argument("--teacher-steps", type=int, default=100_000)
     ap.add_argument("--test-steps", type=int, default=30_000)
     a = ap.parse_args(argv)

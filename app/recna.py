@@ -70,3 +70,20 @@ class RecnaController:
     def reservoir_state(self) -> np.ndarray:
         """The current reservoir activations (a copy), e.g. for plotting units."""
         return self.esn.state
+
+
+def extend_saturated(turn: np.ndarray, *, to: float, max_turn: float = 15.0, tolerance: float = 0.1) -> np.ndarray:
+    """Training targets with the teacher's turns at the actuator's limit pushed past it.
+
+    Every ``turn`` with ``|turn| >= max_turn - tolerance`` becomes ``sign(turn) * to`` (``to`` >
+    ``max_turn``); the rest is unchanged (a copy, float64). A least-squares readout fitted to
+    clipped targets averages toward them and turns less than the teacher where the teacher was at
+    full turn (E3's escape after a capture). Fitted to the extended targets, it crosses the limit
+    there, and the controller's clip to ``max_turn`` gives the full turn.
+    """
+    if not to > max_turn:
+        raise ValueError(f"the extended target must exceed the actuator's limit of {max_turn:g} degrees, got {to!r}")
+    out = np.asarray(turn, dtype=np.float64).copy()
+    at_limit = np.abs(out) >= max_turn - tolerance
+    out[at_limit] = np.sign(out[at_limit]) * to
+    return out

@@ -113,6 +113,7 @@ def test_sweep_on_a_local_dask_cluster(tmp_path, reflex_demo):
     ({"tests": []}, "tests"),
     ({"grid": {"config": ["RECNA9"]}}, "RECNA9"),
     ({"networks": 0}, "networks"),
+    ({"grid": {"extend_saturated": [10]}}, "must exceed"),
 ])
 def test_sweep_bad_spec_exits_2_with_one_line(tmp_path, reflex_demo, capsys, bad, message):
     assert main(["sweep", str(_spec(tmp_path, **bad)), "--demo", str(reflex_demo), "--out", str(tmp_path / "t")]) == 2

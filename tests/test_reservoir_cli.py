@@ -66,6 +66,29 @@ def test_fit_json_and_overrides(tmp_path, capsys):
     assert summary["input_scaling"] == 3 and set(np.round(np.unique(np.abs(esn.W_in)), 6)) <= {0.0, 0.6}
 
 
+def test_fit_extend_saturated_reaches_the_full_turn_where_the_teacher_did(tmp_path, capsys):
+    """Targets at the 15-degree limit fitted as +-25: the readout crosses the limit there more often
+    (the controller clips it back to 15), where a plain fit averages toward it."""
+    from app.recna import extend_saturated
+
+    rng = np.random.default_rng(3)
+    inputs = rng.random((1500, 34)).astype(np.float32)
+    turn = np.clip(40 * np.tanh(3 * (inputs[:, 8] - inputs[:, 9])), -15, 15).astype(np.float32)
+    demo = write_demo(tmp_path / "sat.npz", steps=1500, inputs=inputs, turn=turn)
+    for name, extra in (("plain", []), ("extended", ["--extend-saturated", "25"])):
+        assert main(["fit", "--demo", demo, "--size", "60", "--out", str(tmp_path / f"{name}.npz"), "--json",
+                     *extra]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["extend_saturated"] == 25
+    at_limit = np.abs(turn) >= 14.9
+    reached = {name: float(np.mean(np.abs(ESN.load(tmp_path / f"{name}.npz").predict(inputs)[at_limit]) >= 14.9))
+               for name in ("plain", "extended")}
+    assert reached["extended"] > reached["plain"] + 0.2, reached
+    np.testing.assert_array_equal(extend_saturated(np.array([15.0, -14.95, 14.0, -3.0]), to=20),
+                                  [20.0, -20.0, 14.0, -3.0])
+    with pytest.raises(ValueError, match="exceed"):
+        extend_saturated(turn, to=15)
+
+
 @pytest.mark.parametrize("make_demo, extra, message", [
     (lambda p: write_demo(p, turn=None), [], "missing array(s) turn"),
     (lambda p: write_demo(p, inputs=np.zeros((600, 33), np.float32)), [], r"'inputs' must have shape \(T, 2n\)"),
@@ -81,6 +104,7 @@ def test_fit_json_and_overrides(tmp_path, capsys):
     (lambda p: write_demo(p), ["--size", "0"], "size must be a positive integer"),
     (lambda p: write_demo(p), ["--input-scaling", "-1"], "input_scaling"),
     (lambda p: write_demo(p), ["--ridge", "-1"], "ridge must be"),
+    (lambda p: write_demo(p), ["--extend-saturated", "12"], "--extend-saturated: the extended target must exceed"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, make_demo, extra, message):
     demo = tmp_path / "demo.npz"

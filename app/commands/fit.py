@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from app.demo import DemoFileError, load_demo
+from app.recna import extend_saturated
 from app.errors import UsageError
 from app.output import emit, progress as progress_bar
 from reservoir import ESN, PRESETS, ESNConfig, ReservoirFileError, format_pools, parse_pools
@@ -39,6 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--washout", type=int, default=100, help="steps dropped per demo (default 100)")
     parser.add_argument("--state-noise", type=float, default=1e-6,
                         help="variance of the training state noise (default 1e-6)")
+    parser.add_argument("--extend-saturated", type=float, metavar="DEG",
+                        help="fit the teacher's turns at the 15-degree limit as +-DEG (> 15; the "
+                             "controller still clips to 15): a readout that reaches full turn where "
+                             "the teacher did (docs/reservoir.md, 'Saturated targets'); off by default")
     parser.add_argument("--seed", type=int, default=0, help="root seed of the random networks (default 0)")
     parser.add_argument("--index", type=int, default=0, help="which network of that seed (default 0)")
     parser.add_argument("--out", required=True, metavar="MODEL.npz", help="where to write the model")
@@ -55,6 +60,11 @@ def run(args: argparse.Namespace) -> int:
     if not os.path.isdir(out_folder):
         raise UsageError(f"--out {args.out}: folder {out_folder} does not exist")
     sequences = [read_demo(path, washout=args.washout) for path in args.demo]
+    if args.extend_saturated is not None:
+        try:
+            sequences = [(inputs, extend_saturated(turn, to=args.extend_saturated)) for inputs, turn in sequences]
+        except ValueError as exc:
+            raise UsageError(f"--extend-saturated: {exc}") from None
     total_steps = sum(len(turn) for _, turn in sequences)
 
     started = time.perf_counter()
@@ -77,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         "input_scaling": config.input_scaling,
         "form": config.form, "dtype": config.dtype, "seed": args.seed, "index": args.index,
         "ridge": args.ridge, "washout": args.washout, "state_noise": args.state_noise,
+        "extend_saturated": args.extend_saturated,
         "steps": total_steps, "training_steps": esn.training["training_steps"],
         "training_nmse": training_nmse, "seconds": round(seconds, 4),
     }

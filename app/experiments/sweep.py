@@ -13,7 +13,7 @@ A spec is JSON or TOML::
 
 Keys of a configuration: ``config`` (a preset), ``size``, ``pools`` (list of [fraction, leak]),
 ``spectral_radius``, ``input_scaling``, ``bias_scaling``, ``form``, ``dtype``, ``ridge``,
-``washout``, ``state_noise``.
+``washout``, ``state_noise``, ``extend_saturated`` (degrees > 15; ``app.recna.extend_saturated``).
 """
 
 from __future__ import annotations
@@ -27,12 +27,15 @@ from concurrent.futures import Executor, as_completed
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 from app.errors import UsageError
 from app.experiments.trials import fit_and_test, model_config
+from app.recna import extend_saturated
 from worlds.fileio import atomic_write_bytes
 
 CONFIG_KEYS = ("config", "size", "pools", "spectral_radius", "input_scaling", "bias_scaling", "form",
-               "dtype", "ridge", "washout", "state_noise")
+               "dtype", "ridge", "washout", "state_noise", "extend_saturated")
 SPEC_KEYS = ("demo", "grid", "runs", "networks", "seed", "tests")
 TEST_KEYS = ("world", "steps", "seed", "drift_std")
 
@@ -89,6 +92,8 @@ def validate_spec(spec: Any, source: str = "<spec>") -> dict[str, Any]:
     for i, cfg in enumerate(configs):
         try:
             model_config(cfg)
+            if cfg.get("extend_saturated") is not None:
+                extend_saturated(np.zeros(1), to=float(cfg["extend_saturated"]))
         except (ValueError, TypeError, KeyError) as exc:
             raise bad(f"configuration {i} {json.dumps(cfg)}", str(exc)) from None
     return spec

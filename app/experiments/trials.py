@@ -38,8 +38,13 @@ def fit_model(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
 
     demo = load_demo(demo_path)
     esn = ESN(model_config(spec, demo.inputs.shape[1]), seed=seed, index=index)
+    targets = demo.turn
+    if spec.get("extend_saturated") is not None:
+        from app.recna import extend_saturated
+
+        targets = extend_saturated(targets, to=float(spec["extend_saturated"]))
     started = time.perf_counter()
-    nmse = esn.fit(demo.inputs, demo.turn, washout=int(spec.get("washout", 100)),
+    nmse = esn.fit(demo.inputs, targets, washout=int(spec.get("washout", 100)),
                    ridge=float(spec.get("ridge", 1e-6)), state_noise=float(spec.get("state_noise", 1e-6)))
     seconds = time.perf_counter() - started
     if out_path:

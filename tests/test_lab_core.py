@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -134,6 +135,33 @@ def test_record_driven_by_a_model_and_fit_on_both(tmp_path):
         assert core.models[second].esn.training["training_sequences"] == 2
         with pytest.raises(LabError, match="no recording called"):
             core.fit([demo, "gone"], SMALL)
+        with pytest.raises(LabError, match="15-degree limit"):
+            core.fit(demo, replace(SMALL, extend_saturated=10.0))
+    finally:
+        core.stop()
+
+
+def test_fit_with_full_turns_extended(tmp_path):
+    """The lab's "Full turns fitted as": the readout is fitted to the extended targets."""
+    folder = tmp_path / "lab" / "recordings"
+    folder.mkdir(parents=True)
+    rng = np.random.default_rng(0)
+    inputs = rng.random((800, 34)).astype(np.float32)
+    turn = np.clip(40 * np.tanh(3 * (inputs[:, 8] - inputs[:, 9])), -15, 15).astype(np.float32)
+    meta = {"format": "recna-demo", "format_version": 1, "world": "E1", "teacher": "synthetic", "steps": 800}
+    np.savez(folder / "sat.npz", inputs=inputs, turn=turn, pose=np.zeros((800, 3)), collision=np.zeros(800, bool),
+             capture=np.zeros(800, bool), meta=np.array(json.dumps(meta)))
+    core = LabCore("E1", seed=0, data=tmp_path / "lab", playing=False).start()
+    try:
+        (rec,) = core.recordings
+        fits = {to: core.fit(rec, replace(SMALL, extend_saturated=to), name=f"m{to:g}") for to in (0.0, 30.0)}
+        for job in fits.values():
+            assert job.wait(60) and job.status == "done", job.message
+        plain, extended = core.models["m0"], core.models["m30"]
+        assert extended.notes["extend_saturated"] == 30.0 and plain.notes["extend_saturated"] == 0.0
+        at_limit = np.abs(turn) >= 14.9
+        reached = [np.mean(np.abs(m.esn.predict(inputs)[at_limit]) >= 14.9) for m in (plain, extended)]
+        assert reached[1] > reached[0] + 0.2, reached
     finally:
         core.stop()
 

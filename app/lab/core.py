@@ -80,6 +80,7 @@ class FitSpec:
     ridge: float = 1e-6
     washout: int = 100
     seed: int = 0
+    extend_saturated: float = 0.0     # 0: off; else the teacher's full-limit turns are fitted as +-this
 
     def build(self):
         from reservoir import ESN
@@ -705,6 +706,9 @@ class LabCore:
         if self.store is None:
             raise LabError("this lab has no data folder")
         spec.build  # noqa: B018 - validated inside the job (building can take a moment)
+        if spec.extend_saturated and not spec.extend_saturated > 15.0:
+            raise LabError(f"full turns are fitted past the 15-degree limit or not at all (0), "
+                           f"got {spec.extend_saturated:g}")
         recs = [self.recordings[r] for r in names]
 
         def work(job: Job) -> ModelEntry:
@@ -714,7 +718,14 @@ class LabCore:
             job.check()
             demos = [load_demo(rec.path) for rec in recs]
             washout = min(int(spec.washout), max(0, min(d.steps for d in demos) - 2))
-            esn.fit([(np.asarray(d.inputs, dtype=np.float32), np.asarray(d.turn, dtype=np.float64)) for d in demos],
+            def targets(turn):
+                if spec.extend_saturated:
+                    from app.recna import extend_saturated
+
+                    return extend_saturated(turn, to=float(spec.extend_saturated))
+                return np.asarray(turn, dtype=np.float64)
+
+            esn.fit([(np.asarray(d.inputs, dtype=np.float32), targets(d.turn)) for d in demos],
                     washout=washout, ridge=float(spec.ridge), progress=job.set_progress)
             job.check()
             label = spec.preset if spec.preset != "custom" else f"N{esn.size}"
@@ -728,6 +739,7 @@ class LabCore:
             notes = {"recording": " + ".join(r.name for r in recs), "recordings": [r.name for r in recs],
                      "world": recs[0].world, "preset": spec.preset,
                      "ridge": spec.ridge, "washout": washout, "seed": spec.seed,
+                     "extend_saturated": spec.extend_saturated,
                      "training_nmse": esn.training_nmse}
             self.store.save_model(esn, model_name, notes)
             entry = self._model_entry(model_name, esn, notes)

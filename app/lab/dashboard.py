@@ -434,6 +434,10 @@ class Dashboard:
                                            step=0.1, hint="x the paper's +-0.2 input weights (as recna reproduce)")
             self._ridge = gui.add_number("Ridge", initial_value=fit.ridge, min=0.0, max=1e3, step=1e-7)
             self._fit_seed = gui.add_number("Seed", initial_value=fit.seed, min=0, max=2**31 - 1, step=1)
+            self._extend = gui.add_number("Full turns fitted as", initial_value=fit.extend_saturated, min=0.0,
+                                          max=90.0, step=1.0,
+                                          hint="0: as recorded; > 15: the teacher's turns at the 15-degree "
+                                               "limit are fitted as +-this (recna fit --extend-saturated)")
             self._train_on = gui.add_dropdown("Train on", [NO_RECORDING])
             self._also_train_on = gui.add_dropdown("Also train on", [NO_EXTRA])
             self._fit = gui.add_button("Fit", icon=viser.Icon.BRAIN)
@@ -509,6 +513,7 @@ class Dashboard:
         preset = self._preset.value
         spec = FitSpec(preset=preset, size=int(self._size.value), spectral_radius=float(self._radius.value),
                        input_scaling=float(self._scaling.value), ridge=float(self._ridge.value), seed=int(self._fit_seed.value),
+                       extend_saturated=float(self._extend.value),
                        pools=parse_pools(self._pools.value) if preset == "custom" else ((1.0, 1.0),))
         self.core.fit(recordings, spec)
         self._fit_md.content = f"fitting {preset} on {' + '.join(recordings)} ..."

@@ -79,6 +79,15 @@ def _polygon_mesh(geom, z: float) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(verts, dtype=np.float32).reshape(-1, 3), np.asarray(faces, dtype=np.uint32).reshape(-1, 3)
 
 
+def set_options(dropdown, options: list[str], fallback: str) -> None:
+    """Give ``dropdown`` these options if they changed, keeping its value when it is still one of
+    them and choosing ``fallback`` otherwise."""
+    if tuple(dropdown.options) != tuple(options):
+        keep = dropdown.value
+        dropdown.options = options
+        dropdown.value = keep if keep in options else fallback
+
+
 PANEL_PX = 0                # the control panel is docked: the canvas ends where it begins
 
 
@@ -619,29 +628,15 @@ class Dashboard:
         recs = list(core.recordings.values())
         names = [r.name for r in recs] or [NO_RECORDING]
         for dd in (self._rec_pick, self._train_on):
-            keep = dd.value
-            if tuple(dd.options) != tuple(names):
-                dd.options = names
-                dd.value = keep if keep in names else names[-1]
-        extra = [NO_EXTRA] + [r.name for r in recs]
-        if tuple(self._also_train_on.options) != tuple(extra):
-            keep = self._also_train_on.value
-            self._also_train_on.options = extra
-            self._also_train_on.value = keep if keep in extra else NO_EXTRA
+            set_options(dd, names, names[-1])
+        set_options(self._also_train_on, [NO_EXTRA] + [r.name for r in recs], NO_EXTRA)
         rows = ["| recording | world | steps | MB |", "|---|---|---:|---:|"]
         rows += [f"| {r.name} | {r.world} | {r.steps:,} | {r.size / 1e6:.2f} |" for r in recs]
         self._recordings_md.content = "\n".join(rows) if recs else "_no recordings yet_"
         models = list(core.models.values())
         mnames = [m.name for m in models] or [NO_MODEL]
-        if tuple(self._readout.options) != tuple(mnames):
-            keep = self._readout.value
-            self._readout.options = mnames
-            self._readout.value = keep if keep in mnames else mnames[-1]
-        drivers = [TEACHER_DRIVES] + [m.name for m in models]
-        if tuple(self._rec_driver.options) != tuple(drivers):
-            keep = self._rec_driver.value
-            self._rec_driver.options = drivers
-            self._rec_driver.value = keep if keep in drivers else TEACHER_DRIVES
+        set_options(self._readout, mnames, mnames[-1])
+        set_options(self._rec_driver, [TEACHER_DRIVES] + [m.name for m in models], TEACHER_DRIVES)
         mrows = ["| readout | units | NMSE | trained on |", "|---|---:|---:|---|"]
         for m in models:
             d = m.describe()
@@ -652,10 +647,7 @@ class Dashboard:
         if tuple(self._teacher_pick.options) != tuple(teachers):
             self._teacher_pick.options = teachers
         worlds = list(core.worlds)
-        if tuple(self._world_pick.options) != tuple(worlds):
-            keep = self._world_pick.value
-            self._world_pick.options = worlds
-            self._world_pick.value = keep if keep in worlds else worlds[0]
+        set_options(self._world_pick, worlds, worlds[0])
         self.editor.set_world_list(worlds)
 
     def _reframe_new_clients(self) -> None:

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from app.lab.dashboard import BLUE, YELLOW, _polygon_mesh, _segments, _yaw, add_arena
+from app.lab.dashboard import BLUE, YELLOW, _polygon_mesh, _segments, _yaw, add_arena, set_options
 from app.lab.store import safe_name
 from worlds import BUILTIN_NAMES, MAX_FILE_BYTES, World, WorldError, dumps_world, loads_world
 from worlds.edit import PolygonDraft, WorldEditor, rename
@@ -699,10 +699,7 @@ class EditorPanel:
 
     def set_world_list(self, keys) -> None:
         keys = list(keys)
-        if tuple(self._open_pick.options) != tuple(keys):
-            keep = self._open_pick.value
-            self._open_pick.options = keys
-            self._open_pick.value = keep if keep in keys else keys[0]
+        set_options(self._open_pick, keys, keys[0])
 
     def bounds(self) -> tuple[float, float, float, float]:
         return self.editor.world.bounds

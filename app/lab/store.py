@@ -96,8 +96,11 @@ class LabStore:
         return out
 
     # ---------------------------------------------------------------- models
+    def model_path(self, name: str) -> Path:
+        return self.folder("models") / f"{name}.npz"
+
     def save_model(self, esn, name: str, notes: dict[str, Any]) -> Path:
-        path = self.folder("models") / f"{name}.npz"
+        path = self.model_path(name)
         esn.save(path)
         self.write_json(self.folder("models") / f"{name}.json", notes)
         return path

@@ -72,6 +72,12 @@ class RecnaController:
         return self.esn.state
 
 
+def check_extended_target(to: float, *, max_turn: float = 15.0) -> None:
+    """Raise ValueError unless ``to`` (the value full-limit turns are fitted as) exceeds ``max_turn``."""
+    if not to > max_turn:
+        raise ValueError(f"the extended target must exceed the actuator's {max_turn:g}-degree limit, got {to!r}")
+
+
 def extend_saturated(turn: np.ndarray, *, to: float, max_turn: float = 15.0, tolerance: float = 0.1) -> np.ndarray:
     """Training targets with the teacher's turns at the actuator's limit pushed past it.
 
@@ -81,8 +87,7 @@ def extend_saturated(turn: np.ndarray, *, to: float, max_turn: float = 15.0, tol
     full turn (E3's escape after a capture). Fitted to the extended targets, it crosses the limit
     there, and the controller's clip to ``max_turn`` gives the full turn.
     """
-    if not to > max_turn:
-        raise ValueError(f"the extended target must exceed the actuator's limit of {max_turn:g} degrees, got {to!r}")
+    check_extended_target(to, max_turn=max_turn)
     out = np.asarray(turn, dtype=np.float64).copy()
     at_limit = np.abs(out) >= max_turn - tolerance
     out[at_limit] = np.sign(out[at_limit]) * to

@@ -27,11 +27,9 @@ from concurrent.futures import Executor, as_completed
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
-
 from app.errors import UsageError
 from app.experiments.trials import fit_and_test, model_config
-from app.recna import extend_saturated
+from app.recna import check_extended_target
 from worlds.fileio import atomic_write_bytes
 
 CONFIG_KEYS = ("config", "size", "pools", "spectral_radius", "input_scaling", "bias_scaling", "form",
@@ -93,7 +91,7 @@ def validate_spec(spec: Any, source: str = "<spec>") -> dict[str, Any]:
         try:
             model_config(cfg)
             if cfg.get("extend_saturated") is not None:
-                extend_saturated(np.zeros(1), to=float(cfg["extend_saturated"]))
+                check_extended_target(float(cfg["extend_saturated"]))
         except (ValueError, TypeError, KeyError) as exc:
             raise bad(f"configuration {i} {json.dumps(cfg)}", str(exc)) from None
     return spec

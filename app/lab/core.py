@@ -676,7 +676,7 @@ class LabCore:
                 from reservoir import ESN
 
                 # its own copy: the model may be driving the live robot at the same time
-                driving = RecnaController(ESN.load(self.store.folder("models") / f"{driver}.npz"), name=driver)
+                driving = RecnaController(ESN.load(self.store.model_path(driver)), name=driver)
             stem = f"{world}-{steps}" + ("-aggregated" if driver else "")   # the driver is in its meta
             path = self.store.unique_path("recordings", name or f"{stem}-{self.store.stamp()}", ".npz")
             record_demo(sim, frozen, steps, rng, path,
@@ -706,9 +706,13 @@ class LabCore:
         if self.store is None:
             raise LabError("this lab has no data folder")
         spec.build  # noqa: B018 - validated inside the job (building can take a moment)
-        if spec.extend_saturated and not spec.extend_saturated > 15.0:
-            raise LabError(f"full turns are fitted past the 15-degree limit or not at all (0), "
-                           f"got {spec.extend_saturated:g}")
+        if spec.extend_saturated:
+            from app.recna import check_extended_target
+
+            try:
+                check_extended_target(float(spec.extend_saturated))
+            except ValueError as exc:
+                raise LabError(f"full turns fitted as: {exc} (0: off)") from None
         recs = [self.recordings[r] for r in names]
 
         def work(job: Job) -> ModelEntry:

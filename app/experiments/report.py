@@ -114,18 +114,23 @@ def excess_p_value(count: int, reference: int, ratio: float) -> float:
     return float(binom.sf(count - 1, n, ratio / (1.0 + ratio)))
 
 
-def _count_evidence(count: int, reference: int, ratio: float) -> str:
-    p = excess_p_value(count, reference, ratio)
+def _count_evidence(claim: dict[str, Any] | None) -> str:
+    """The sentence for a count-based claim's binomial test (``judge`` stores counts and p)."""
+    if not claim or "p_value_at_bar" not in claim:
+        return ""
+    counts, p = claim["counts"], claim["p_value_at_bar"]
     verdict = ("so RECNA's rate is above that bar, not only its count" if p < 0.05 else
                "so these counts are too few to tell whether RECNA's rate is above that bar")
-    return (f"If RECNA's rate were exactly {ratio:g} x INASY's, a split of {count + reference} events "
-            f"this uneven or more would happen with probability {p:.2g} (one-sided binomial test), {verdict}.")
+    return (f"If RECNA's rate were exactly {counts['bar_ratio']:g} x INASY's, a split of "
+            f"{counts['RECNA'] + counts['INASY']} events this uneven or more would happen with probability "
+            f"{p:.2g} (one-sided binomial test), {verdict}.")
 
 
 def explain(results: dict[str, Any]) -> list[str]:
     """Plain statements of what the numbers show where a requirement failed."""
     out = []
     failed = {c["claim"] for c in results["claims"] if not c["required_held"]}
+    by_name = {c["claim"]: c for c in results["claims"]}
     n = results["e1_networks"]
     if any(c.startswith("E1") for c in failed) and n["INASY_runs"]["mean"] == 0:
         long_ = results["e1_long"]
@@ -134,8 +139,7 @@ def explain(results: dict[str, Any]) -> list[str]:
                    f"so a ratio to it holds only if RECNA1 never collides; RECNA1 had "
                    f"{sum(n['RECNA1_networks']['values']):.0f} collisions over its {len(n['RECNA1_networks']['values'])} "
                    f"networks and {long_['RECNA1']['collisions']} in the long test. "
-                   + _count_evidence(round(sum(n['RECNA1_networks']['values'])),
-                                     round(sum(n['INASY_runs']['values'])), 1.5))
+                   + _count_evidence(by_name.get("E1: RECNA1 vs INASY collisions (mean per short test)")))
     t4 = results["table4"]
     if "E3: RECNA captures vs INASY" in failed:
         out.append(f"E3 without drift: RECNA covered {t4['RECNA']['coverage']:.0%} of E3 against INASY's "
@@ -153,7 +157,7 @@ def explain(results: dict[str, Any]) -> list[str]:
                          "degrees a step to its escape side; the student's turn there is a regression's smoothed "
                          "version of it, and a turning circle wider than the teacher's can sweep into the "
                          "corner's wall (docs/teacher.md). ")
-            out.append(text + _count_evidence(total, t4["INASY"]["collisions"], 2.0))
+            out.append(text + _count_evidence(by_name.get(f"E3: {label} collisions vs INASY")))
     e4 = results["e4"]
     if "E4: RECNA (trained in E3) reaches the reappearing target" in failed:
         out.append(f"E4 without drift: RECNA never reached the target (coverage {e4['RECNA']['coverage']:.0%}): "

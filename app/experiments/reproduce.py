@@ -193,8 +193,9 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
         if counts is not None:
             # (RECNA's events, INASY's, the bar's ratio), equal exposure: how likely a split this
             # uneven is if RECNA's rate sat exactly at the bar (report.excess_p_value).
-            count, reference, ratio = counts
-            entry["p_value_at_bar"] = excess_p_value(int(count), int(reference), ratio)
+            count, reference, ratio = int(counts[0]), int(counts[1]), float(counts[2])
+            entry["counts"] = {"RECNA": count, "INASY": reference, "bar_ratio": ratio}
+            entry["p_value_at_bar"] = excess_p_value(count, reference, ratio)
         claims.append(entry)
 
     e1 = r["e1_networks"]

@@ -17,11 +17,11 @@ from worlds import load_world
 
 
 def teach_and_record(world: str, *, learn_steps: int, demo_steps: int, seed: int,
-                     out_dir: str) -> dict[str, Any]:
+                     out_dir: str, demo_seed: int | None = None) -> dict[str, Any]:
     """Learn from scratch for ``learn_steps``, save the teacher, record ``demo_steps``.
 
-    Seeds: learning uses ``seed``, the recording ``seed + 1``. Returns the file paths, the
-    learning curve (collisions and captures per 1000 steps) and the time taken.
+    Seeds: learning uses ``seed``, the recording ``demo_seed`` (default ``seed + 1``). Returns the
+    file paths, the learning curve (collisions and captures per 1000 steps) and the time taken.
     """
     out = Path(out_dir)
     sim = Simulator(load_world(world))
@@ -33,7 +33,7 @@ def teach_and_record(world: str, *, learn_steps: int, demo_steps: int, seed: int
     teacher_path = out / f"teacher_{world}.npz"
     save_teacher(inasy, teacher_path, seed=seed, world_name=world, steps_learned=learn_steps)
     started = time.perf_counter()
-    sim_rng, ctrl_rng = run_generators(seed + 1)
+    sim_rng, ctrl_rng = run_generators(seed + 1 if demo_seed is None else demo_seed)
     from teacher import load_teacher
 
     frozen = load_teacher(teacher_path, rng=ctrl_rng)

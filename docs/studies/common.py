@@ -10,26 +10,16 @@ from pathlib import Path
 
 def teacher_and_demo(world: str, seed: int, learn_steps: int, demo_steps: int, cache: Path) -> tuple[Path, Path]:
     """INASY learns ``learn_steps`` in ``world`` from generators of ``seed``; its demonstration
-    (``demo_steps``, seed + 5) is recorded. Both files are cached in ``cache`` by their settings."""
-    from app.demo import record_demo
-    from app.episode import run_generators
-    from app.learn import learn
-    from sim import Simulator
-    from teacher import Inasy, InasyParams, load_teacher, save_teacher
-    from worlds import load_world
+    (``demo_steps``, seed + 5) is recorded (``teach_and_record``). Both files are cached in a
+    folder of ``cache`` named by these settings."""
+    from app.experiments.prepare import teach_and_record
 
-    cache.mkdir(parents=True, exist_ok=True)
-    teacher = cache / f"teacher_{world}_s{seed}_l{learn_steps}.npz"
-    demo = cache / f"demo_{world}_s{seed}_l{learn_steps}_d{demo_steps}.npz"
-    sim = Simulator(load_world(world))
-    if not teacher.exists():
-        sim_rng, ctrl_rng = run_generators(seed)
-        inasy = Inasy(InasyParams(), rng=ctrl_rng)
-        learn(sim, inasy, learn_steps, sim_rng)
-        save_teacher(inasy, teacher, seed=seed, world_name=world, steps_learned=learn_steps)
-    if not demo.exists():
-        sim_rng, ctrl_rng = run_generators(seed + 5)
-        record_demo(sim, load_teacher(teacher, rng=ctrl_rng), demo_steps, sim_rng, demo)
+    folder = cache / f"{world}_s{seed}_l{learn_steps}_d{demo_steps}"
+    teacher, demo = folder / f"teacher_{world}.npz", folder / f"demo_{world}.npz"
+    if not (teacher.exists() and demo.exists()):
+        folder.mkdir(parents=True, exist_ok=True)
+        teach_and_record(world, learn_steps=learn_steps, demo_steps=demo_steps, seed=seed,
+                         out_dir=str(folder), demo_seed=seed + 5)
     return teacher, demo
 
 

@@ -7,9 +7,12 @@ File format ``recna-demo`` version 1 (an ``.npz``, no pickle; see ``docs/teacher
 * ``turn`` (T,) float32: the teacher's command at step t, degrees (positive left);
 * ``pose`` (T, 3) float64: x, y, heading where ``inputs[t]`` was sensed (before step t);
 * ``collision``, ``capture`` (T,) bool: step t produced a collision / at least one capture;
+* ``turn_mean`` (T,) float32, optional (recorded with ``label_samples`` K > 0): the teacher's mean
+  command over K fresh sensings of the pose of step t, each acted on from the teacher's state at
+  step t with the same events (the sensor noise averaged out of the label; see below);
 * ``meta``: a JSON string (format, format_version, world, world_sha256, seed, teacher,
-  teacher_sha256, teacher_steps_learned, driver, driver_sha256, robot, steps, requested_steps,
-  chunk, complete).
+  teacher_sha256, teacher_steps_learned, driver, driver_sha256, label_samples, robot, steps,
+  requested_steps, chunk, complete).
 
 A demonstration normally records the teacher driving. With a ``driver`` (data aggregation, as in
 DAgger) another controller, e.g. a fitted reservoir, moves the robot while the frozen teacher is
@@ -17,6 +20,12 @@ asked at every step what it would command on the same observation (seeing the ev
 before, as if it drove); ``turn`` holds those commands and ``pose`` the driver's path, so fitting on
 it teaches the teacher's answer in the states the student itself reaches. ``driver`` is null when
 the teacher drove.
+
+Noise-averaged labels: the teacher's command at a step depends on that step's sensor noise (its
+units fire when a noisy proximity crosses a threshold), so ``turn`` is one draw of a noisy
+decision. ``turn_mean`` is its expectation over the noise at that pose and teacher state, the
+part of the command a student can learn from the situation; the recording, its path and ``turn``
+are the same with or without it (the resampling has its own generator).
 
 Writing: every ``chunk`` steps the whole recording so far is rewritten atomically (temporary
 file, fsync, rename) with ``complete: false``; the last write has ``complete: true``. A killed
@@ -43,6 +52,9 @@ from worlds import World, dumps_world
 DEMO_FORMAT = "recna-demo"
 DEMO_VERSION = 1
 DEMO_KEYS = ("inputs", "turn", "pose", "collision", "capture")
+OPTIONAL_KEYS = ("turn_mean",)
+#: What a fit can be trained to imitate: the commands, or their noise-averaged means.
+LABELS = ("commanded", "mean")
 
 
 class DemoFileError(ValueError):
@@ -57,6 +69,22 @@ class Demo:
     collision: np.ndarray   # (T,) bool
     capture: np.ndarray     # (T,) bool
     meta: dict
+    turn_mean: np.ndarray | None = None   # (T,) float32, when recorded with label_samples
+    path: str | None = None               # the file it was loaded from
+
+    def labels(self, kind: str = "commanded") -> np.ndarray:
+        """The training targets: ``"commanded"`` (``turn``) or ``"mean"`` (``turn_mean``).
+
+        Raises DemoFileError naming the file when ``"mean"`` labels were not recorded.
+        """
+        if kind == "commanded":
+            return self.turn
+        if kind != "mean":
+            raise ValueError(f"labels must be one of {', '.join(LABELS)}, got {kind!r}")
+        if self.turn_mean is None:
+            raise DemoFileError(f"{self.path or 'the demonstration'}: has no noise-averaged labels "
+                                f"(record it with label samples, e.g. recna record --label-samples 16)")
+        return self.turn_mean
 
     @property
     def steps(self) -> int:
@@ -84,7 +112,8 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
                 out_path: str | os.PathLike, *, meta_extra: dict[str, Any] | None = None,
                 chunk: int = 5000, progress: Callable[[int], None] | None = None,
                 should_stop: Callable[[], bool] | None = None,
-                driver: Controller | None = None) -> Path:
+                driver: Controller | None = None, label_samples: int = 0,
+                label_rng: np.random.Generator | None = None) -> Path:
     """Run the frozen ``teacher`` for ``steps`` steps and save the demonstration to ``out_path``.
 
     Args:
@@ -96,6 +125,9 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         progress: called with the number of steps done.
         should_stop: polled now and then; True ends the recording early (the file is complete,
             with fewer steps).
+        label_samples: K > 0 also records ``turn_mean``, the teacher's mean command over K
+            sensings of each step's pose drawn from ``label_rng`` (module docstring). The
+            teacher must have ``mean_turn`` (INASY does).
 
     Returns:
         The path written.
@@ -104,18 +136,26 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         raise ValueError(f"steps and chunk must be positive, got {steps}, {chunk}")
     if getattr(teacher, "learning", False):
         raise ValueError("record_demo needs a frozen teacher (learning=False); use teacher.frozen()")
+    if label_samples < 0:
+        raise ValueError(f"label_samples must be >= 0, got {label_samples}")
+    if label_samples and not hasattr(teacher, "mean_turn"):
+        raise ValueError(f"{getattr(teacher, 'name', type(teacher).__name__)} cannot give noise-averaged labels")
+    if label_samples and label_rng is None:
+        raise ValueError("label_samples needs a label_rng")
     n = sim.params.n_sensors
     inputs = np.empty((steps, 2 * n), dtype=np.float32)
     turns = np.empty(steps, dtype=np.float32)
     poses = np.empty((steps, 3), dtype=np.float64)
     collision = np.zeros(steps, dtype=bool)
     capture = np.zeros(steps, dtype=bool)
+    means = np.empty(steps, dtype=np.float32) if label_samples else None
 
+    averager = _MeanLabeller(teacher, sim, label_samples, label_rng) if label_samples else None
     label = None
     if driver is not None:
         from app.compare import TeacherShadow
 
-        label = TeacherShadow(teacher, steps)
+        label = TeacherShadow(averager or teacher, steps)
 
     def watch(t, state, observation, turn, events, new_state):
         inputs[t, :n] = observation.distance
@@ -123,8 +163,13 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         if label is None:
             turns[t] = turn
         else:
+            if averager is not None:
+                averager.at = state
             label(t, state, observation, turn, events, new_state)
             turns[t] = label.turns[t]
+        if averager is not None:
+            means[t] = averager.last_mean
+            averager.at = new_state
         poses[t, 0] = state.x
         poses[t, 1] = state.y
         poses[t, 2] = state.heading
@@ -139,14 +184,16 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
             "teacher_steps_learned": getattr(teacher, "steps_learned", None),
             "driver": None if driver is None else getattr(driver, "name", type(driver).__name__),
             "driver_sha256": None if driver is None else getattr(driver, "source_sha256", None),
+            "label_samples": int(label_samples),
             "robot": sim.params.to_dict(), "requested_steps": int(steps), "chunk": int(chunk)}
     meta.update(meta_extra or {})
     out_path = Path(out_path)
 
     def write(done: int, complete: bool) -> None:
+        optional = {} if means is None else {"turn_mean": means[:done]}
         write_npz(out_path, {**meta, "steps": done, "complete": complete},
                   inputs=inputs[:done], turn=turns[:done], pose=poses[:done],
-                  collision=collision[:done], capture=capture[:done])
+                  collision=collision[:done], capture=capture[:done], **optional)
 
     def on_progress(done: int) -> None:
         if done % chunk == 0 and done < steps:
@@ -154,12 +201,42 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         if progress is not None:
             progress(done)
 
-    result = run_episode(sim, driver or teacher, steps, rng, watchers=(watch,), progress=on_progress,
+    result = run_episode(sim, driver or averager or teacher, steps, rng, watchers=(watch,), progress=on_progress,
                          progress_every=math.gcd(chunk, 1000), should_stop=should_stop)
     write(result.steps, True)
     if progress is not None and result.steps % math.gcd(chunk, 1000):
         progress(result.steps)
     return out_path
+
+
+def label_generator(seed: int) -> np.random.Generator:
+    """The generator of the resensings behind noise-averaged labels in a run of ``seed``: its
+    seed's fourth child (``run_generators`` are the first two, a driver's the third)."""
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
+
+
+class _MeanLabeller:
+    """The teacher, asked before each command for its mean command over fresh sensings.
+
+    ``at`` is the state where the coming observation was sensed (the recorder sets it); the
+    mean over ``samples`` observations sensed there with ``rng`` is left in ``last_mean``.
+    """
+
+    def __init__(self, teacher, sim: Simulator, samples: int, rng: np.random.Generator):
+        self.teacher, self.sim, self.samples, self.rng = teacher, sim, samples, rng
+        self.name = getattr(teacher, "name", type(teacher).__name__)
+        self.learning = False
+        self.at = sim.initial_state()
+        self.last_mean = 0.0
+
+    def reset(self) -> None:
+        self.teacher.reset()
+        self.at = self.sim.initial_state()
+
+    def act(self, observation, events) -> float:
+        resensed = (self.sim.sense(self.at, self.rng) for _ in range(self.samples))
+        self.last_mean = self.teacher.mean_turn(resensed, events)
+        return self.teacher.act(observation, events)
 
 
 def load_demo(path: str | os.PathLike) -> Demo:
@@ -177,7 +254,7 @@ def load_demo(path: str | os.PathLike) -> Demo:
         raise DemoFileError(f"{name}: unsupported demonstration format version {meta.get('format_version')!r} "
                             f"(this program reads version {DEMO_VERSION})")
     missing = [k for k in DEMO_KEYS if k not in arrays]
-    extra = sorted(set(arrays) - set(DEMO_KEYS))
+    extra = sorted(set(arrays) - set(DEMO_KEYS) - set(OPTIONAL_KEYS))
     if missing or extra:
         raise DemoFileError(f"{name}: " + "; ".join(
             ([f"missing array(s) {', '.join(missing)}"] if missing else []) +
@@ -187,13 +264,14 @@ def load_demo(path: str | os.PathLike) -> Demo:
         raise DemoFileError(f"{name}: 'inputs' must have shape (T, 2n), got {inputs.shape}")
     t = inputs.shape[0]
     expect = {"inputs": ((t, inputs.shape[1]), np.float32), "turn": ((t,), np.float32),
-              "pose": ((t, 3), np.float64), "collision": ((t,), np.bool_), "capture": ((t,), np.bool_)}
+              "pose": ((t, 3), np.float64), "collision": ((t,), np.bool_), "capture": ((t,), np.bool_),
+              **{key: ((t,), np.float32) for key in OPTIONAL_KEYS if key in arrays}}
     for key, (shape, dtype) in expect.items():
         a = arrays[key]
         if a.shape != shape or a.dtype != dtype:
             raise DemoFileError(f"{name}: '{key}' must be {np.dtype(dtype).name} of shape {shape}, "
                                 f"got {a.dtype.name} {a.shape}")
-    for key in ("inputs", "turn", "pose"):
+    for key in ("inputs", "turn", "pose", *[k for k in OPTIONAL_KEYS if k in arrays]):
         if not np.all(np.isfinite(arrays[key])):
             raise DemoFileError(f"{name}: '{key}' holds non-finite values")
     steps = meta.get("steps")
@@ -204,7 +282,7 @@ def load_demo(path: str | os.PathLike) -> Demo:
     if inputs.shape[1] != 2 * n_sensors:
         raise DemoFileError(f"{name}: 'inputs' has {inputs.shape[1]} columns, expected {2 * n_sensors}")
     return Demo(inputs=inputs, turn=arrays["turn"], pose=arrays["pose"], collision=arrays["collision"],
-                capture=arrays["capture"], meta=meta)
+                capture=arrays["capture"], meta=meta, turn_mean=arrays.get("turn_mean"), path=name)
 
 
 def describe(demo: Demo) -> str:
@@ -212,8 +290,9 @@ def describe(demo: Demo) -> str:
     return (f"{demo.steps:,} steps in {m.get('world')} (seed {m.get('seed')}), "
             f"{int(demo.collision.sum())} collisions, {int(demo.capture.sum())} capture steps, "
             f"{'complete' if demo.complete else 'incomplete'}"
-            + (f", driven by {m['driver']} and labelled by the teacher" if m.get("driver") else ""))
+            + (f", driven by {m['driver']} and labelled by the teacher" if m.get("driver") else "")
+            + (f", labels averaged over {m['label_samples']} sensings" if demo.turn_mean is not None else ""))
 
 
-__all__ = ["DEMO_FORMAT", "DEMO_KEYS", "DEMO_VERSION", "Demo", "DemoFileError", "describe",
-           "load_demo", "record_demo", "world_sha256"]
+__all__ = ["DEMO_FORMAT", "DEMO_KEYS", "DEMO_VERSION", "LABELS", "OPTIONAL_KEYS", "Demo", "DemoFileError", "describe",
+           "label_generator", "load_demo", "record_demo", "world_sha256"]

@@ -87,6 +87,32 @@ class Inasy:
             self.steps_learned += 1
         return turn
 
+    def mean_turn(self, observations, events: Events) -> float:
+        """The mean of the turns this frozen teacher would command on each of ``observations``.
+
+        Each is acted on from the teacher's present short-term state with ``events`` and this
+        step's drift draw; afterwards the state and the drift buffer are as they were, so the
+        next :meth:`act` is unchanged. Used to label a demonstration with the teacher's
+        expected command over the sensor noise (``app.demo.record_demo``, ``label_samples``).
+        """
+        if self.learning:
+            raise ValueError("mean_turn needs a frozen teacher (learning=False)")
+        if self._next == _DRAWS:
+            self._noise[:] = self.rng.standard_normal(_DRAWS)
+            self._next = 0
+        work, state, next_draw = self.work.copy(), self.state.copy(), self._next
+        total = 0.0
+        count = 0
+        for observation in observations:
+            total += self.act(observation, events)
+            count += 1
+            self.work[:] = work
+            self.state[:] = state
+            self._next = next_draw
+        if count == 0:
+            raise ValueError("mean_turn needs at least one observation")
+        return total / count
+
     # -- views and copies ----------------------------------------------------------------
     @property
     def aversive_weights(self) -> np.ndarray:

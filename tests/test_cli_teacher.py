@@ -92,6 +92,30 @@ def test_record_with_a_driver_labels_the_drivers_path_with_the_teachers_commands
     assert not np.allclose(recorded.turn, driven.turns)                          # not the driver's turns
 
 
+def test_record_and_fit_noise_averaged_labels(teacher_file, tmp_path, capsys):
+    """``record --label-samples K`` stores the mean labels; ``fit --labels mean`` trains on them,
+    and refuses, with one line and status 2, a demonstration recorded without them."""
+    plain, averaged, model = tmp_path / "plain.npz", tmp_path / "avg.npz", tmp_path / "m.npz"
+    assert main(["record", "--world", "E1", "--teacher", str(teacher_file), "--steps", "800", "--seed", "4",
+                 "--out", str(plain)]) == 0
+    assert main(["record", "--world", "E1", "--teacher", str(teacher_file), "--steps", "800", "--seed", "4",
+                 "--out", str(averaged), "--label-samples", "4", "--json"]) == 0
+    assert last_json(capsys)["label_samples"] == 4
+    a, b = load_demo(plain), load_demo(averaged)
+    np.testing.assert_array_equal(a.turn, b.turn)              # the same run, with one more label
+    assert b.turn_mean is not None and b.meta["label_samples"] == 4
+    assert main(["fit", "--demo", str(averaged), "--labels", "mean", "--size", "40", "--out", str(model),
+                 "--json"]) == 0
+    fitted = last_json(capsys)
+    assert fitted["labels"] == "mean"
+    assert main(["fit", "--demo", str(averaged), "--size", "40", "--out", str(tmp_path / "c.npz"), "--json"]) == 0
+    assert last_json(capsys)["training_nmse"] != fitted["training_nmse"]   # commanded labels: another fit
+    assert main(["fit", "--demo", str(plain), "--labels", "mean", "--size", "40", "--out", str(tmp_path / "x.npz")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "plain.npz" in err and "noise-averaged" in err
+    assert not (tmp_path / "x.npz").exists()
+
+
 @pytest.mark.parametrize("argv, needle", [
     (["eval", "--world", "E1", "--controller", "reflex", "--steps", "0", "--seed", "1"], "--steps"),
     (["eval", "--world", "E1", "--controller", "reflex", "--steps", "-5", "--seed", "1"], "--steps"),
@@ -103,6 +127,9 @@ def test_record_with_a_driver_labels_the_drivers_path_with_the_teachers_commands
     (["record", "--world", "E1", "--teacher", "reflex", "--driver", "gone.npz", "--steps", "10", "--seed", "1",
       "--out", "x.npz"], "gone.npz"),
     (["teach", "--world", "E1", "--steps", "10", "--seed", "1", "--out", "x.npz", "--from", "nope.npz"], "nope.npz"),
+    (["record", "--world", "E1", "--teacher", "reflex", "--steps", "10", "--seed", "1", "--out", "x.npz",
+      "--label-samples", "-2"], "--label-samples"),
+    (["reproduce", "--out", "r", "--label-samples", "-1"], "--label-samples"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

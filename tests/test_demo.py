@@ -124,3 +124,93 @@ def test_killed_recording_keeps_whole_chunks(tmp_path):
     assert demo.steps >= chunk and demo.steps % chunk == 0 and demo.steps < 200000
     assert not demo.complete and demo.meta["requested_steps"] == 200000
     assert demo.inputs.shape == (demo.steps, 34)
+
+
+# -- noise-averaged labels ---------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def learned_teacher(e1):
+    from app.learn import learn
+
+    sim_rng, ctrl_rng = run_generators(11)
+    teacher = Inasy(rng=ctrl_rng)
+    learn(e1, teacher, 4000, sim_rng)
+    return teacher
+
+
+def test_mean_turn_leaves_the_teacher_as_it_was(e1, learned_teacher):
+    """Asking for a mean does not change what the teacher does next, and the mean of one
+    observation repeated is the command on it."""
+    from sim import NO_EVENTS
+
+    asked, untouched = (learned_teacher.frozen(rng=np.random.default_rng(5)) for _ in range(2))
+    state, observation = e1.reset(np.random.default_rng(1))
+    rng = np.random.default_rng(2)
+    for t in range(300):
+        mean = asked.mean_turn([observation] * 3, NO_EVENTS)
+        resensed = asked.mean_turn([e1.sense(state, rng) for _ in range(4)], NO_EVENTS)
+        turn = untouched.act(observation, NO_EVENTS)
+        assert asked.act(observation, NO_EVENTS) == turn == pytest.approx(mean)
+        assert abs(resensed) <= 15.0
+        state, observation, _ = e1.step(state, turn, rng)
+    with pytest.raises(ValueError, match="frozen"):
+        learned_teacher.copy(learning=True).mean_turn([observation], NO_EVENTS)
+    with pytest.raises(ValueError, match="at least one"):
+        asked.mean_turn([], NO_EVENTS)
+
+
+def test_noise_averaged_labels_leave_the_recording_unchanged(e1, learned_teacher, tmp_path):
+    """With label samples the inputs, commands and path are those of a plain recording with the
+    same seeds; ``turn_mean`` is a smoother label that follows the commands."""
+    plain = tmp_path / "plain.npz"
+    sim_rng, _ = run_generators(7)
+    record_demo(e1, learned_teacher.frozen(rng=np.random.default_rng(3)), 3000, sim_rng, plain)
+    sim_rng, _ = run_generators(7)
+    path = record_demo(e1, learned_teacher.frozen(rng=np.random.default_rng(3)), 3000, sim_rng,
+                       tmp_path / "mean.npz", label_samples=8, label_rng=np.random.default_rng(9), chunk=1000)
+    a, b = load_demo(plain), load_demo(path)
+    for key in DEMO_KEYS:
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+    assert a.turn_mean is None and b.meta["label_samples"] == 8 and a.meta["label_samples"] == 0
+    mean = b.labels("mean")
+    assert mean.dtype == np.float32 and mean.shape == (3000,) and np.abs(mean).max() <= 15.0
+    assert not np.allclose(mean, b.turn)
+    assert np.corrcoef(mean, b.turn)[0, 1] > 0.4
+    assert np.mean(np.abs(np.diff(mean))) < np.mean(np.abs(np.diff(b.turn)))   # smoother
+    with pytest.raises(DemoFileError, match="plain.npz: has no noise-averaged labels"):
+        a.labels("mean")
+
+
+def test_noise_averaged_labels_with_a_driver(e1, learned_teacher, tmp_path):
+    """Data aggregation with noise-averaged labels: the driver's path, both labels recorded."""
+    driver = learned_teacher.frozen(rng=np.random.default_rng(1))
+    path = record_demo(e1, learned_teacher.frozen(rng=np.random.default_rng(3)), 500, np.random.default_rng(4),
+                       tmp_path / "agg.npz", driver=driver, label_samples=4, label_rng=np.random.default_rng(9))
+    demo = load_demo(path)
+    assert demo.turn_mean.shape == (500,) and not np.allclose(demo.turn_mean, demo.turn)
+
+
+def test_label_samples_need_a_generator_and_a_teacher_that_can_average(e1, tmp_path):
+    from app.recna import RecnaController
+    from reservoir import ESN
+
+    teacher = reflex_only(np.random.default_rng(0))
+    with pytest.raises(ValueError, match="label_rng"):
+        record_demo(e1, teacher, 10, np.random.default_rng(0), tmp_path / "d.npz", label_samples=2)
+    with pytest.raises(ValueError, match=">= 0"):
+        record_demo(e1, teacher, 10, np.random.default_rng(0), tmp_path / "d.npz", label_samples=-1)
+    model = RecnaController(ESN(input_dim=34, size=10, seed=0))
+    with pytest.raises(ValueError, match="cannot give noise-averaged labels"):
+        record_demo(e1, model, 10, np.random.default_rng(0), tmp_path / "d.npz", label_samples=2,
+                    label_rng=np.random.default_rng(0))
+
+
+def test_bad_noise_averaged_labels_are_refused(e1, tmp_path):
+    path = record_demo(e1, reflex_only(np.random.default_rng(0)), 300, np.random.default_rng(1), tmp_path / "d.npz",
+                       label_samples=2, label_rng=np.random.default_rng(2))
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays["turn_mean"] = arrays["turn_mean"][:-1]
+    np.savez(path, **arrays)
+    with pytest.raises(DemoFileError, match="turn_mean"):
+        load_demo(path)

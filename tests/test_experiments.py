@@ -47,6 +47,12 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(results["figures"]) == 5
     assert (out / "teacher_E1.npz").exists() and (out / "demo_E3.npz").exists()
+    # the networks are fitted to the demonstrations' noise-averaged labels, and the report says so
+    from app.demo import load_demo
+
+    samples = results["plan"]["label_samples"]
+    assert samples > 0 and load_demo(out / "demo_E1.npz").meta["label_samples"] == samples
+    assert f"mean command over {samples} fresh sensings" in report
 
 
 def test_trials_are_deterministic_by_seed(reflex_demo):
@@ -114,6 +120,8 @@ def test_sweep_on_a_local_dask_cluster(tmp_path, reflex_demo):
     ({"grid": {"config": ["RECNA9"]}}, "RECNA9"),
     ({"networks": 0}, "networks"),
     ({"grid": {"extend_saturated": [10]}}, "must exceed"),
+    ({"grid": {"labels": ["averaged"]}}, "labels must be one of"),
+    ({"grid": {"labels": ["mean"]}}, "has no noise-averaged labels"),   # the reflex demo has none
 ])
 def test_sweep_bad_spec_exits_2_with_one_line(tmp_path, reflex_demo, capsys, bad, message):
     assert main(["sweep", str(_spec(tmp_path, **bad)), "--demo", str(reflex_demo), "--out", str(tmp_path / "t")]) == 2

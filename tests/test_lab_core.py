@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from app.experiments.plan import FULL
 from app.lab.core import INASY, REFLEX, FitSpec, LabCore, LabError
 from app.lab.store import LabStore
 from tests.lab_helpers import lab_threads, wait_for
@@ -75,7 +76,7 @@ def test_record_fit_drive_and_reload(tmp_path):
         assert fit.wait(60) and fit.status == "done", fit.message
         (name,) = core.models
         assert 0 <= core.models[name].esn.training_nmse < 2
-        assert core.models[name].esn.config.input_scaling == 3.0   # as recna reproduce fits
+        assert core.models[name].esn.config.input_scaling == FULL.input_scaling   # as recna reproduce fits
         core.drive_with(name).result(5)
         t0 = core.total
         wait_for(lambda: core.total > t0 + 300, what="RECNA steps")
@@ -154,7 +155,8 @@ def test_fit_with_full_turns_extended(tmp_path):
     core = LabCore("E1", seed=0, data=tmp_path / "lab", playing=False).start()
     try:
         (rec,) = core.recordings
-        fits = {to: core.fit(rec, replace(SMALL, extend_saturated=to), name=f"m{to:g}") for to in (0.0, 30.0)}
+        fits = {to: core.fit(rec, replace(SMALL, extend_saturated=to, labels="commanded"), name=f"m{to:g}")
+                for to in (0.0, 30.0)}
         for job in fits.values():
             assert job.wait(60) and job.status == "done", job.message
         plain, extended = core.models["m0"], core.models["m30"]
@@ -162,6 +164,35 @@ def test_fit_with_full_turns_extended(tmp_path):
         at_limit = np.abs(turn) >= 14.9
         reached = [np.mean(np.abs(m.esn.predict(inputs)[at_limit]) >= 14.9) for m in (plain, extended)]
         assert reached[1] > reached[0] + 0.2, reached
+    finally:
+        core.stop()
+
+
+def test_fit_to_noise_averaged_or_commanded_labels(tmp_path):
+    """Lab recordings carry noise-averaged labels by default and fits use them; "Fit to"
+    commanded turns gives another readout, and a recording without the labels is refused."""
+    from app.demo import load_demo
+
+    core = LabCore("E1", seed=0, data=tmp_path / "lab", speed=math.inf).start()
+    try:
+        jobs = [core.record(400, name="averaged"), core.record(300, name="plain", label_samples=0)]
+        for job in jobs:
+            assert job.wait(30) and job.status == "done", job.message
+        assert load_demo(core.recordings["averaged"].path).turn_mean is not None
+        assert load_demo(core.recordings["plain"].path).turn_mean is None
+        assert SMALL.labels == "mean"
+        fits = [core.fit("averaged", SMALL, name="mean"),
+                core.fit("averaged", replace(SMALL, labels="commanded"), name="commanded")]
+        for job in fits:
+            assert job.wait(60) and job.status == "done", job.message
+        assert core.models["mean"].notes["labels"] == "mean"
+        assert not np.allclose(core.models["mean"].esn.W_out, core.models["commanded"].esn.W_out)
+        with pytest.raises(LabError, match="plain: recorded without noise-averaged labels"):
+            core.fit("plain", SMALL)
+        with pytest.raises(LabError, match="fit to"):
+            core.fit("averaged", replace(SMALL, labels="median"))
+        with pytest.raises(LabError, match="0 or more"):
+            core.record(100, label_samples=-1)
     finally:
         core.stop()
 

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from app.demo import DemoFileError, load_demo
+from app.demo import LABELS, DemoFileError, load_demo
 from app.recna import extend_saturated
 from app.errors import UsageError
 from app.output import emit, progress as progress_bar
@@ -44,6 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="fit the teacher's turns at the 15-degree limit as +-DEG (> 15; the "
                              "controller still clips to 15): a readout that reaches full turn where "
                              "the teacher did (docs/reservoir.md, 'Saturated targets'); off by default")
+    parser.add_argument("--labels", choices=LABELS, default="commanded",
+                        help="fit the teacher's commands (default) or their noise-averaged means "
+                             "(a demo recorded with --label-samples)")
     parser.add_argument("--seed", type=int, default=0, help="root seed of the random networks (default 0)")
     parser.add_argument("--index", type=int, default=0, help="which network of that seed (default 0)")
     parser.add_argument("--out", required=True, metavar="MODEL.npz", help="where to write the model")
@@ -59,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     out_folder = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(out_folder):
         raise UsageError(f"--out {args.out}: folder {out_folder} does not exist")
-    sequences = [read_demo(path, washout=args.washout) for path in args.demo]
+    sequences = [read_demo(path, washout=args.washout, labels=args.labels) for path in args.demo]
     if args.extend_saturated is not None:
         try:
             sequences = [(inputs, extend_saturated(turn, to=args.extend_saturated)) for inputs, turn in sequences]
@@ -87,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
         "input_scaling": config.input_scaling,
         "form": config.form, "dtype": config.dtype, "seed": args.seed, "index": args.index,
         "ridge": args.ridge, "washout": args.washout, "state_noise": args.state_noise,
-        "extend_saturated": args.extend_saturated,
+        "extend_saturated": args.extend_saturated, "labels": args.labels,
         "steps": total_steps, "training_steps": esn.training["training_steps"],
         "training_nmse": training_nmse, "seconds": round(seconds, 4),
     }
@@ -112,11 +115,11 @@ def _config_from_args(args: argparse.Namespace) -> ESNConfig:
         raise UsageError(str(exc)) from None
 
 
-def read_demo(path: str, *, washout: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """A demonstration's (inputs (T, 34) float32, turn (T,) float32), checked for training."""
+def read_demo(path: str, *, washout: int = 0, labels: str = "commanded") -> tuple[np.ndarray, np.ndarray]:
+    """A demonstration's (inputs (T, 34) float32, ``labels`` (T,) float32), checked for training."""
     demo = load_demo(path)
     if demo.inputs.shape[1] != INPUT_DIM:
         raise DemoFileError(f"{path}: inputs have {demo.inputs.shape[1]} columns, a RECNA model takes {INPUT_DIM}")
     if demo.steps <= washout:
         raise DemoFileError(f"{path}: {demo.steps} steps, not more than the washout {washout}")
-    return demo.inputs, demo.turn
+    return demo.inputs, demo.labels(labels)

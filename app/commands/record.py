@@ -6,10 +6,11 @@ import argparse
 
 import numpy as np
 
-from app.commands.teach import positive_int, seed_int
+from app.commands.teach import int_at_least, positive_int, seed_int
 from app.controllers import BUILTIN_SPECS, ControllerFileError, load_controller
-from app.demo import DemoFileError, describe, load_demo, record_demo
+from app.demo import DemoFileError, describe, label_generator, load_demo, record_demo
 from app.episode import run_generators
+from app.errors import UsageError
 from app.output import emit, progress
 from sim import RobotParams, Simulator
 from teacher import TeacherFileError
@@ -19,6 +20,7 @@ from worlds import WorldError, load_world
 NAME = "record"
 HELP = ("Record a demonstration (.npz) of a frozen teacher for imitation learning; with --driver, "
         "another controller drives and the teacher labels (data aggregation).")
+non_negative_int = int_at_least(0, "a whole number >= 0")
 ERRORS = (WorldError, TeacherFileError, ControllerFileError, DemoFileError)
 
 
@@ -31,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--driver", metavar="CONTROLLER",
                         help="a model or teacher file (or 'reflex') that moves the robot instead of the "
                              "teacher; the teacher's commands on what the robot senses are recorded")
+    parser.add_argument("--label-samples", type=non_negative_int, default=0, metavar="K",
+                        help="also record the teacher's mean command over K fresh sensings of each "
+                             "step's pose (noise-averaged labels, for recna fit --labels mean; default 0: off)")
     parser.add_argument("--chunk", type=positive_int, default=5000, metavar="K",
                         help="rewrite the file with everything so far every K steps (default 5000)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
@@ -53,12 +58,15 @@ def run(args: argparse.Namespace) -> int:
         driver = load_controller(args.driver, rng=driver_generator(args.seed))
         meta.update(driver_file=str(args.driver),
                     driver_sha256=None if args.driver in BUILTIN_SPECS else file_sha256(args.driver))
+    if args.label_samples and not hasattr(teacher, "mean_turn"):
+        raise UsageError(f"--label-samples: the teacher {args.teacher} cannot give noise-averaged labels")
     with progress(args.steps, f"record {world.name}") as bar:
         path = record_demo(sim, teacher, args.steps, sim_rng, args.out, chunk=args.chunk, meta_extra=meta,
-                           progress=lambda done: bar.update(done - bar.n), driver=driver)
+                           progress=lambda done: bar.update(done - bar.n), driver=driver,
+                           label_samples=args.label_samples, label_rng=label_generator(args.seed))
     demo = load_demo(path)
     summary = {"out": str(path), "world": world.name, "seed": args.seed, "teacher": str(args.teacher),
-               "driver": args.driver,
+               "driver": args.driver, "label_samples": args.label_samples,
                "steps": demo.steps, "collisions": int(demo.collision.sum()),
                "captures": int(demo.capture.sum()), "complete": demo.complete}
     emit(summary, f"recorded {describe(demo)} -> {path}", as_json=args.json)

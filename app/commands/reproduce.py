@@ -19,6 +19,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="folder for report.md, results.json, figures, files")
     parser.add_argument("--quick", action="store_true", help="fewer steps and networks, the same pipeline (about 30 s)")
     parser.add_argument("--seed", type=int, default=None, help="root seed (default: the plan's, 2009)")
+    parser.add_argument("--label-samples", type=int, default=None, metavar="K",
+                        help="noise-averaged labels over K sensings a step (default: the plan's, 16); "
+                             "0 fits the teacher's recorded commands, as the paper does")
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
@@ -27,6 +30,10 @@ def run(args: argparse.Namespace) -> int:
     plan = QUICK if args.quick else FULL
     if args.seed is not None:
         plan = replace(plan, seed=args.seed)
+    if args.label_samples is not None:
+        if args.label_samples < 0:
+            raise UsageError(f"--label-samples must be >= 0, got {args.label_samples}")
+        plan = replace(plan, label_samples=args.label_samples)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     from app.experiments.reproduce import run_reproduce

@@ -33,7 +33,11 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("no demonstration: give --demo or 'demo' in the spec")
     if not Path(demo).is_absolute() and not args.demo:
         demo = str(Path(args.spec).parent / demo)
-    load_demo(demo)  # bad demonstration files fail here, before any worker starts
+    loaded = load_demo(demo)  # bad demonstration files fail here, before any worker starts
+    from app.experiments.sweep import expand
+
+    if any(cfg.get("labels") == "mean" for cfg in expand(spec)):
+        loaded.labels("mean")  # and so does a demonstration without the labels asked for
     from worlds import load_world
 
     for t in spec["tests"]:

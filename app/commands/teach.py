@@ -17,7 +17,7 @@ HELP = "Let the INASY teacher learn online (from scratch or from --from) and sav
 ERRORS = (WorldError, TeacherFileError)
 
 
-def _int_at_least(minimum: int, what: str) -> Callable[[str], int]:
+def int_at_least(minimum: int, what: str) -> Callable[[str], int]:
     """An argparse type: an integer >= ``minimum``, else "expected <what>, got '<text>'"."""
     def parse(text: str) -> int:
         try:
@@ -30,8 +30,8 @@ def _int_at_least(minimum: int, what: str) -> Callable[[str], int]:
     return parse
 
 
-positive_int = _int_at_least(1, "a positive integer")
-seed_int = _int_at_least(0, "a non-negative integer seed")
+positive_int = int_at_least(1, "a positive integer")
+seed_int = int_at_least(0, "a non-negative integer seed")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

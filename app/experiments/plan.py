@@ -25,6 +25,9 @@ class Plan:
             0.08-0.10 at 2-5), and over seeds
             1-4 E1 students collided 28 times in 20 x 10k steps at 1 against 7 at 3, E2 22
             against 24 (docs/reservoir.md, "Input scaling").
+        label_samples: K > 0 records each demonstration with noise-averaged labels (the
+            teacher's mean command over K fresh sensings of each step's pose, ``app.demo``) and
+            fits every network to them; 0 fits the recorded commands, as the paper does.
         student_drift_deg: the exploration drift (std, degrees) of the second RECNA run in E3
             and E4; the report gives results without and with it (0 skips the second run).
         seed: the root seed every other seed derives from.
@@ -38,7 +41,8 @@ class Plan:
     networks: int = 10
     teacher_runs: int = 10
     e4_steps: int = 30_000
-    input_scaling: float = 3.0
+    input_scaling: float = 5.0
+    label_samples: int = 16
     student_drift_deg: float = 1.0
     seed: int = 2009
 

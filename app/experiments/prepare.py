@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from app.demo import record_demo
+from app.demo import label_generator, record_demo
 from app.episode import run_generators
 from app.learn import learn
 from sim import Simulator
@@ -17,10 +17,12 @@ from worlds import load_world
 
 
 def teach_and_record(world: str, *, learn_steps: int, demo_steps: int, seed: int,
-                     out_dir: str, demo_seed: int | None = None) -> dict[str, Any]:
+                     out_dir: str, demo_seed: int | None = None, label_samples: int = 0) -> dict[str, Any]:
     """Learn from scratch for ``learn_steps``, save the teacher, record ``demo_steps``.
 
-    Seeds: learning uses ``seed``, the recording ``demo_seed`` (default ``seed + 1``). Returns the
+    With ``label_samples`` > 0 the demonstration also holds noise-averaged labels
+    (``app.demo.record_demo``). Seeds: learning uses ``seed``, the recording ``demo_seed``
+    (default ``seed + 1``, its labels ``label_generator(demo_seed)``). Returns the
     file paths, the learning curve (collisions and captures per 1000 steps) and the time taken.
     """
     out = Path(out_dir)
@@ -33,13 +35,15 @@ def teach_and_record(world: str, *, learn_steps: int, demo_steps: int, seed: int
     teacher_path = out / f"teacher_{world}.npz"
     save_teacher(inasy, teacher_path, seed=seed, world_name=world, steps_learned=learn_steps)
     started = time.perf_counter()
-    sim_rng, ctrl_rng = run_generators(seed + 1 if demo_seed is None else demo_seed)
+    demo_seed = seed + 1 if demo_seed is None else demo_seed
+    sim_rng, ctrl_rng = run_generators(demo_seed)
     from teacher import load_teacher
 
     frozen = load_teacher(teacher_path, rng=ctrl_rng)
     demo_path = out / f"demo_{world}.npz"
     record_demo(sim, frozen, demo_steps, sim_rng, demo_path,
-                meta_extra={"experiment": "reproduce", "world": world})
+                meta_extra={"experiment": "reproduce", "world": world},
+                label_samples=label_samples, label_rng=label_generator(demo_seed) if label_samples else None)
     from app.demo import load_demo
 
     demo = load_demo(demo_path)

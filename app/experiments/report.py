@@ -22,7 +22,12 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
              f"demonstrations of {p['demo_steps']} steps; long tests {p['long_test_steps']} steps, short tests "
              f"{p['short_test_steps']} steps; {p['networks']} random networks per configuration; input weights "
              f"{p.get('input_scaling', 1.0):g} x the paper's +-0.2 (the paper calls them not critical; see "
-             "docs/reservoir.md). INASY uses its default parameters (docs/teacher.md), including a fixed escape "
+             "docs/reservoir.md). "
+             + (f"Every network is fitted to noise-averaged labels: the teacher's mean command over "
+                f"{p['label_samples']} fresh sensings of each demonstration step (the paper fits the commands "
+                "themselves; docs/reservoir.md, \"Noise-averaged labels\"). " if p.get("label_samples") else
+                "Every network is fitted to the teacher's recorded commands, as in the paper. ")
+             + "INASY uses its default parameters (docs/teacher.md), including a fixed escape "
              "side after a capture. "
              f"Total time {results.get('seconds', '?')} s. A rerun with the same plan gives the same numbers.", ""]
     lines += ["## Claims", "", "| claim | measured | required | held | goal | held |", "|---|---|---|---|---|---|"]

@@ -40,7 +40,8 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     tell = progress or (lambda _msg: None)
 
     prep_futures = {w: executor.submit(teach_and_record, w, learn_steps=getattr(plan, f"learn_{w.lower()}_steps"),
-                                       demo_steps=plan.demo_steps, seed=seeds[f"learn_{w}"], out_dir=str(out))
+                                       demo_steps=plan.demo_steps, seed=seeds[f"learn_{w}"], out_dir=str(out),
+                                       label_samples=plan.label_samples)
                     for w in ("E1", "E3")}
     prep = {}
     for w, fut in prep_futures.items():
@@ -52,7 +53,8 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     short, long_ = plan.short_test_steps, plan.long_test_steps
 
     def fit_spec(config: str) -> dict:
-        return {"config": config, "input_scaling": plan.input_scaling}
+        return {"config": config, "input_scaling": plan.input_scaling,
+                "labels": "mean" if plan.label_samples else "commanded"}
 
     jobs: dict[str, Future] = {}
     jobs["inasy_e1_long"] = executor.submit(drive_trial, "E1", t1, steps=long_, seed=test_seed, record=True)

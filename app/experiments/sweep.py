@@ -13,7 +13,8 @@ A spec is JSON or TOML::
 
 Keys of a configuration: ``config`` (a preset), ``size``, ``pools`` (list of [fraction, leak]),
 ``spectral_radius``, ``input_scaling``, ``bias_scaling``, ``form``, ``dtype``, ``ridge``,
-``washout``, ``state_noise``, ``extend_saturated`` (degrees > 15; ``app.recna.extend_saturated``).
+``washout``, ``state_noise``, ``extend_saturated`` (degrees > 15; ``app.recna.extend_saturated``),
+``labels`` (``"commanded"`` or ``"mean"``: the demo's noise-averaged labels, ``app.demo``).
 """
 
 from __future__ import annotations
@@ -27,13 +28,14 @@ from concurrent.futures import Executor, as_completed
 from pathlib import Path
 from typing import Any, Callable
 
+from app.demo import LABELS
 from app.errors import UsageError
 from app.experiments.trials import fit_and_test, model_config
 from app.recna import check_extended_target
 from worlds.fileio import atomic_write_bytes
 
 CONFIG_KEYS = ("config", "size", "pools", "spectral_radius", "input_scaling", "bias_scaling", "form",
-               "dtype", "ridge", "washout", "state_noise", "extend_saturated")
+               "dtype", "ridge", "washout", "state_noise", "extend_saturated", "labels")
 SPEC_KEYS = ("demo", "grid", "runs", "networks", "seed", "tests")
 TEST_KEYS = ("world", "steps", "seed", "drift_std")
 
@@ -92,6 +94,8 @@ def validate_spec(spec: Any, source: str = "<spec>") -> dict[str, Any]:
             model_config(cfg)
             if cfg.get("extend_saturated") is not None:
                 check_extended_target(float(cfg["extend_saturated"]))
+            if cfg.get("labels", "commanded") not in LABELS:
+                raise ValueError(f"labels must be one of {', '.join(LABELS)}, got {cfg['labels']!r}")
         except (ValueError, TypeError, KeyError) as exc:
             raise bad(f"configuration {i} {json.dumps(cfg)}", str(exc)) from None
     return spec

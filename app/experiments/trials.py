@@ -33,12 +33,13 @@ def model_config(spec: dict[str, Any], input_dim: int = 34) -> ESNConfig:
 
 def fit_model(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
               out_path: str | None = None) -> dict[str, Any]:
-    """Fit one reservoir (``spec`` plus ``seed``/``index``) on a demonstration's inputs -> turn."""
+    """Fit one reservoir (``spec`` plus ``seed``/``index``) on a demonstration's inputs -> turn
+    (``spec["labels"]``: ``"commanded"``, the default, or ``"mean"``, see ``app.demo``)."""
     from app.demo import load_demo
 
     demo = load_demo(demo_path)
     esn = ESN(model_config(spec, demo.inputs.shape[1]), seed=seed, index=index)
-    targets = demo.turn
+    targets = demo.labels(spec.get("labels", "commanded"))
     if spec.get("extend_saturated") is not None:
         from app.recna import extend_saturated
 

@@ -29,6 +29,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from app.demo import LABELS
 from app.episode import run_generators
 from app.experiments.plan import FULL
 from app.lab.jobs import Job, JobRunner
@@ -81,6 +82,7 @@ class FitSpec:
     washout: int = 100
     seed: int = 0
     extend_saturated: float = 0.0     # 0: off; else the teacher's full-limit turns are fitted as +-this
+    labels: str = "mean" if FULL.label_samples else "commanded"   # "mean": noise-averaged labels (app.demo)
 
     def build(self):
         from reservoir import ESN
@@ -650,11 +652,15 @@ class LabCore:
         return self.call(do)
 
     # ================================================================ jobs
-    def record(self, steps: int, *, name: str | None = None, driver: str | None = None) -> Job:
+    def record(self, steps: int, *, name: str | None = None, driver: str | None = None,
+               label_samples: int = FULL.label_samples) -> Job:
         """Record ``steps`` steps of the frozen teacher in the current world (a background job).
 
         With ``driver``, the name of a fitted model, that model drives and the teacher labels every
-        step with what it would command (data aggregation, ``app.demo.record_demo``).
+        step with what it would command (data aggregation, ``app.demo.record_demo``). With
+        ``label_samples`` K > 0 (by default as ``recna reproduce``) each step is also labelled with
+        the teacher's mean command over K fresh sensings (noise-averaged labels, fitted with
+        ``FitSpec(labels="mean")``, the default).
         """
         steps = int(steps)
         if steps < 2:
@@ -663,7 +669,11 @@ class LabCore:
             raise LabError("this lab has no data folder to record into")
         if driver is not None and driver not in self.models:
             raise LabError(f"no fitted model called {driver!r} to drive the recording")
+        label_samples = int(label_samples)
+        if label_samples < 0:
+            raise LabError(f"noise-averaged labels need 0 or more sensings a step, got {label_samples}")
         rng = self._rng()
+        label_rng = self._rng() if label_samples else None
 
         def work(job: Job) -> Recording:
             from app.demo import record_demo
@@ -681,6 +691,7 @@ class LabCore:
             path = self.store.unique_path("recordings", name or f"{stem}-{self.store.stamp()}", ".npz")
             record_demo(sim, frozen, steps, rng, path,
                         meta_extra={"seed": self.seed, "source": "recna lab"}, driver=driving,
+                        label_samples=label_samples, label_rng=label_rng,
                         progress=lambda done: job.set_progress(done / steps), should_stop=job.should_stop)
             job.check()
             rec = self.store.recording_info(path)
@@ -714,6 +725,12 @@ class LabCore:
             except ValueError as exc:
                 raise LabError(f"full turns fitted as: {exc} (0: off)") from None
         recs = [self.recordings[r] for r in names]
+        if spec.labels not in LABELS:
+            raise LabError(f"fit to: {spec.labels!r} is not one of {', '.join(LABELS)}")
+        unlabelled = [r.name for r in recs if spec.labels == "mean" and not r.meta.get("label_samples")]
+        if unlabelled:
+            raise LabError(f"{', '.join(unlabelled)}: recorded without noise-averaged labels "
+                           f"(fit to the commanded turns, or record with 'Noise-averaged labels' above 0)")
 
         def work(job: Job) -> ModelEntry:
             from app.demo import load_demo
@@ -729,7 +746,7 @@ class LabCore:
                     return extend_saturated(turn, to=float(spec.extend_saturated))
                 return np.asarray(turn, dtype=np.float64)
 
-            esn.fit([(np.asarray(d.inputs, dtype=np.float32), targets(d.turn)) for d in demos],
+            esn.fit([(np.asarray(d.inputs, dtype=np.float32), targets(d.labels(spec.labels))) for d in demos],
                     washout=washout, ridge=float(spec.ridge), progress=job.set_progress)
             job.check()
             label = spec.preset if spec.preset != "custom" else f"N{esn.size}"
@@ -743,7 +760,7 @@ class LabCore:
             notes = {"recording": " + ".join(r.name for r in recs), "recordings": [r.name for r in recs],
                      "world": recs[0].world, "preset": spec.preset,
                      "ridge": spec.ridge, "washout": washout, "seed": spec.seed,
-                     "extend_saturated": spec.extend_saturated,
+                     "extend_saturated": spec.extend_saturated, "labels": spec.labels,
                      "training_nmse": esn.training_nmse}
             self.store.save_model(esn, model_name, notes)
             entry = self._model_entry(model_name, esn, notes)

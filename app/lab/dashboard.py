@@ -25,6 +25,7 @@ import shapely
 import viser
 import viser.uplot as vu
 
+from app.experiments.plan import FULL
 from app.lab.core import INASY, PRESETS, REFLEX, TRAIL_CAP, FitSpec, LabCore, Snapshot
 
 BLUE = (40, 90, 215)
@@ -45,6 +46,8 @@ UNIT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"
 NO_RECORDING = "(no recordings yet)"
 NO_EXTRA = "(none)"
 TEACHER_DRIVES = "INASY (the teacher)"
+#: The "Fit to" choices and the FitSpec labels they stand for.
+FIT_TO = {"commanded turns": "commanded", "noise-averaged turns": "mean"}
 NO_MODEL = "(no fitted readouts yet)"
 NO_TEACHER = "(no saved teachers)"
 
@@ -424,6 +427,10 @@ class Dashboard:
             self._rec_driver = gui.add_dropdown("Driven by", [TEACHER_DRIVES],
                                                 hint="a fitted model drives and the teacher labels each step "
                                                      "(data aggregation); then fit on both recordings")
+            self._rec_label_samples = gui.add_number(
+                "Noise-averaged labels", initial_value=FULL.label_samples, min=0, max=256, step=1,
+                hint="0: off; K > 0 also labels each step with the teacher's mean command over K fresh "
+                     "sensings of the same pose (recna record --label-samples)")
             self._record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD)
             self._record.on_click(self._cb(self._do_record))
             self._rec_progress = gui.add_progress_bar(0.0, animated=False)
@@ -447,6 +454,10 @@ class Dashboard:
                                           max=90.0, step=1.0,
                                           hint="0: as recorded; > 15: the teacher's turns at the 15-degree "
                                                "limit are fitted as +-this (recna fit --extend-saturated)")
+            self._fit_to = gui.add_dropdown("Fit to", list(FIT_TO),
+                                            initial_value=next(k for k, v in FIT_TO.items() if v == fit.labels),
+                                            hint="the teacher's commands, or their noise-averaged means "
+                                                 "(a recording with noise-averaged labels)")
             self._train_on = gui.add_dropdown("Train on", [NO_RECORDING])
             self._also_train_on = gui.add_dropdown("Also train on", [NO_EXTRA])
             self._fit = gui.add_button("Fit", icon=viser.Icon.BRAIN)
@@ -509,7 +520,8 @@ class Dashboard:
 
     def _do_record(self, event) -> None:
         driver = self._rec_driver.value
-        self.core.record(int(self._rec_steps.value), driver=None if driver == TEACHER_DRIVES else driver)
+        self.core.record(int(self._rec_steps.value), driver=None if driver == TEACHER_DRIVES else driver,
+                         label_samples=int(self._rec_label_samples.value))
 
     def _do_fit(self, event) -> None:
         recording = self._train_on.value
@@ -522,7 +534,7 @@ class Dashboard:
         preset = self._preset.value
         spec = FitSpec(preset=preset, size=int(self._size.value), spectral_radius=float(self._radius.value),
                        input_scaling=float(self._scaling.value), ridge=float(self._ridge.value), seed=int(self._fit_seed.value),
-                       extend_saturated=float(self._extend.value),
+                       extend_saturated=float(self._extend.value), labels=FIT_TO[self._fit_to.value],
                        pools=parse_pools(self._pools.value) if preset == "custom" else ((1.0, 1.0),))
         self.core.fit(recordings, spec)
         self._fit_md.content = f"fitting {preset} on {' + '.join(recordings)} ..."
@@ -630,8 +642,9 @@ class Dashboard:
         for dd in (self._rec_pick, self._train_on):
             set_options(dd, names, names[-1])
         set_options(self._also_train_on, [NO_EXTRA] + [r.name for r in recs], NO_EXTRA)
-        rows = ["| recording | world | steps | MB |", "|---|---|---:|---:|"]
-        rows += [f"| {r.name} | {r.world} | {r.steps:,} | {r.size / 1e6:.2f} |" for r in recs]
+        rows = ["| recording | world | steps | averaged labels | MB |", "|---|---|---:|---:|---:|"]
+        rows += [f"| {r.name} | {r.world} | {r.steps:,} | {r.meta.get('label_samples') or '-'} | "
+                 f"{r.size / 1e6:.2f} |" for r in recs]
         self._recordings_md.content = "\n".join(rows) if recs else "_no recordings yet_"
         models = list(core.models.values())
         mnames = [m.name for m in models] or [NO_MODEL]

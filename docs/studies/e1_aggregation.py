@@ -3,7 +3,7 @@
 Per learning seed and network k: RECNA1 (input scaling 3, index k) is fitted on the teacher's
 demonstration; each round it drives ``--round-steps`` in E1 while the teacher labels every step
 (``record_demo(..., driver=...)``, as ``recna record --driver``), and is refitted on everything so
-far. After each round: E1 collisions in two ``--test-steps`` tests and E2 collisions in one.
+far; ``--labels mean`` fits noise-averaged labels throughout. After each round: E1 collisions in two ``--test-steps`` tests and E2 collisions in one.
 ``docs/reservoir.md``, "Data aggregation in E1", was measured with the defaults.
 
     .venv/bin/python docs/studies/e1_aggregation.py --seeds 1,2,3,4 --nets 4 --rounds 3
@@ -23,7 +23,7 @@ from docs.studies.common import add_run_arguments, one_blas_thread, teacher_and_
 
 def per_network(job):
     seed, k, a = job
-    from app.demo import load_demo, record_demo
+    from app.demo import label_generator, load_demo, record_demo
     from app.episode import run_generators
     from app.experiments.trials import drive_trial, model_config
     from app.recna import RecnaController
@@ -32,9 +32,9 @@ def per_network(job):
     from teacher import load_teacher
     from worlds import load_world
 
-    teacher, demo = teacher_and_demo("E1", seed, a.learn_steps, a.demo_steps, a.cache)
+    teacher, demo = teacher_and_demo("E1", seed, a.learn_steps, a.demo_steps, a.cache, a.label_samples)
     d = load_demo(demo)
-    data = [(d.inputs, d.turn)]
+    data = [(d.inputs, d.labels(a.labels))]
     sim = Simulator(load_world("E1"))
     work = Path(tempfile.mkdtemp())
     results = []
@@ -50,10 +50,12 @@ def per_network(job):
         if rnd < a.rounds:
             sim_rng, ctrl_rng = run_generators(seed * 1000 + 5000 + 10 * k + rnd)
             path = work / f"agg{rnd}.npz"
+            samples = a.label_samples if a.labels == "mean" else 0
             record_demo(sim, load_teacher(teacher, rng=ctrl_rng), a.round_steps, sim_rng, path,
-                        driver=RecnaController(esn))
+                        driver=RecnaController(esn), label_samples=samples,
+                        label_rng=label_generator(seed * 1000 + 5000 + 10 * k + rnd) if samples else None)
             agg = load_demo(path)
-            data.append((agg.inputs, agg.turn))
+            data.append((agg.inputs, agg.labels(a.labels)))
     return seed, k, results
 
 
@@ -61,6 +63,8 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_run_arguments(ap, seeds="1,2,3,4", learn_steps=30_000)
     ap.add_argument("--nets", type=int, default=4)
+    ap.add_argument("--labels", choices=("commanded", "mean"), default="commanded",
+                    help="fit the commands or the noise-averaged labels (of the demo and of every round)")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--round-steps", type=int, default=30_000)
     ap.add_argument("--test-steps", type=int, default=10_000)

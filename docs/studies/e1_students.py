@@ -43,17 +43,18 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_run_arguments(ap, seeds="1,2,3,4", learn_steps=30_000)
     ap.add_argument("--nets", type=int, default=5)
+    ap.add_argument("--first-net", type=int, default=0, help="index of the first network (default 0)")
     ap.add_argument("--settings", default="[{}]", help="a JSON list of setting dicts")
     ap.add_argument("--test-steps", type=int, default=10_000)
     args = ap.parse_args(argv)
     one_blas_thread()
     seeds = [int(s) for s in args.seeds.split(",")]
     settings = json.loads(args.settings)
-    demos = {s: str(teacher_and_demo("E1", s, args.learn_steps, args.demo_steps, args.cache)[1]) for s in seeds}
+    demos = {s: str(teacher_and_demo("E1", s, args.learn_steps, args.demo_steps, args.cache, args.label_samples)[1]) for s in seeds}
     with ProcessPoolExecutor(args.workers) as pool:
         for setting in settings:
             rows = list(pool.map(trial, [(setting, s, k, demos[s], args.test_steps)
-                                         for s in seeds for k in range(args.nets)]))
+                                         for s in seeds for k in range(args.first_net, args.first_net + args.nets)]))
             per_teacher = {s: sum(e1 for ss, e1, _ in rows if ss == s) for s in seeds}
             print(json.dumps(setting), "E1 collisions", sum(per_teacher.values()), per_teacher,
                   "networks with any", sum(1 for _, e1, _ in rows if e1), "/", len(rows),

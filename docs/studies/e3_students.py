@@ -28,7 +28,7 @@ def per_seed(job):
     from app.compare import collisions_after_captures
     from app.experiments.trials import drive_trial, fit_model
 
-    teacher, demo = teacher_and_demo("E3", seed, a.learn_steps, a.demo_steps, a.cache)
+    teacher, demo = teacher_and_demo("E3", seed, a.learn_steps, a.demo_steps, a.cache, a.label_samples)
 
     def cell(controller, steps, run_seed, drift=0.0):
         r = drive_trial("E3", str(controller), steps=steps, seed=run_seed, drift_std=drift)

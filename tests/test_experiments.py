@@ -37,6 +37,10 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
         nmse = results["table3"][config]["e1_nmse"]["values"]
         assert len(nmse) == results["plan"]["networks"] and all(0 < v < 1.5 for v in nmse)
     assert results["table4"]["INASY"]["steps"] == results["plan"]["long_test_steps"]
+    nets = results["table4"]["RECNA_networks"]
+    assert nets["networks"] == results["plan"]["e3_networks"] == len(nets["captures"]["values"]) > 1
+    assert nets["captures"]["values"][0] == results["table4"]["RECNA"]["captures"]   # network 0 is the one shown
+    assert "mean of 2 networks" in next(c["measured"] for c in results["claims"] if c["claim"] == "E3: RECNA captures vs INASY")
     counted = {c["claim"]: c["p_value_at_bar"] for c in results["claims"] if "p_value_at_bar" in c}
     assert any(k.startswith("E1: RECNA1 vs INASY") for k in counted)
     assert any(k.startswith("E3: RECNA collisions") for k in counted)
@@ -151,7 +155,7 @@ def test_reproduce_rerun_gives_the_same_numbers(tmp_path):
     from app.experiments.reproduce import run_reproduce
 
     tiny = Plan(learn_e1_steps=2000, learn_e3_steps=2000, demo_steps=1500, long_test_steps=800,
-                short_test_steps=500, networks=1, teacher_runs=1, e4_steps=800, seed=11)
+                short_test_steps=500, networks=1, teacher_runs=1, e3_networks=2, e4_steps=800, seed=11)
     with local_pool(2) as pool:
         first = run_reproduce(tmp_path / "a", tiny, pool)
         second = run_reproduce(tmp_path / "b", tiny, pool)

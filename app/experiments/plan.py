@@ -16,6 +16,10 @@ class Plan:
         short_test_steps: the 10,000-step tests (10 networks in E1; Table 3 in E2).
         networks: random reservoirs per configuration (paper: 10).
         teacher_runs: INASY runs of ``short_test_steps`` in E1 for the parity claim.
+        e3_networks: random RECNA1 networks tested for ``long_test_steps`` in E3 (Table 4). The E3
+            claims compare their mean with INASY: one deterministic network either settles into
+            a loop that passes few targets or does not, so one network's captures are a draw.
+            Network 0 is the one plotted and the one tested in E4.
         e4_steps: the E4 run with the reappearing target.
         input_scaling: the factor on every fitted reservoir's input weights (the paper's
             +-0.2 entries times this). The paper calls the input weights "not critical"; here
@@ -28,6 +32,11 @@ class Plan:
         label_samples: K > 0 records each demonstration with noise-averaged labels (the
             teacher's mean command over K fresh sensings of each step's pose, ``app.demo``) and
             fits every network to them; 0 fits the recorded commands, as the paper does.
+        extend_saturated: fit the labels at the 15-degree limit as +-this (``recna fit
+            --extend-saturated``; 0: as recorded). Over E3 teachers of seeds 1-6 (2 networks each,
+            noise-averaged labels, input scaling 5) the student had 73 collisions / 1586 captures
+            at 35 against 84 / 1316 without (with drift: 158 / 2259 against 176 / 2100); in E1 over
+            five teachers 79 against 81 collisions (docs/reservoir.md, "Saturated targets").
         student_drift_deg: the exploration drift (std, degrees) of the second RECNA run in E3
             and E4; the report gives results without and with it (0 skips the second run).
         seed: the root seed every other seed derives from.
@@ -40,9 +49,11 @@ class Plan:
     short_test_steps: int = 10_000
     networks: int = 10
     teacher_runs: int = 10
+    e3_networks: int = 5
     e4_steps: int = 30_000
     input_scaling: float = 5.0
     label_samples: int = 16
+    extend_saturated: float = 35.0
     student_drift_deg: float = 1.0
     seed: int = 2009
 
@@ -52,7 +63,7 @@ class Plan:
 
 FULL = Plan()
 QUICK = Plan(learn_e1_steps=15_000, learn_e3_steps=20_000, demo_steps=8_000, long_test_steps=8_000,
-             short_test_steps=3_000, networks=2, teacher_runs=2, e4_steps=8_000)
+             short_test_steps=3_000, networks=2, teacher_runs=2, e3_networks=2, e4_steps=8_000)
 
 #: The paper's numbers, shown beside ours in the report.
 PAPER = {

@@ -27,6 +27,8 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
                 f"{p['label_samples']} fresh sensings of each demonstration step (the paper fits the commands "
                 "themselves; docs/reservoir.md, \"Noise-averaged labels\"). " if p.get("label_samples") else
                 "Every network is fitted to the teacher's recorded commands, as in the paper. ")
+             + (f"Labels at the 15-degree limit are fitted as +-{p['extend_saturated']:g} (the controller still "
+                "clips to 15; docs/reservoir.md, \"Saturated targets\"). " if p.get("extend_saturated") else "")
              + "INASY uses its default parameters (docs/teacher.md), including a fixed escape "
              "side after a capture. "
              f"Total time {results.get('seconds', '?')} s. A rerun with the same plan gives the same numbers.", ""]
@@ -56,7 +58,7 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
               f"| INASY, {p['teacher_runs']} runs | {_ms(n['INASY_runs'])} | {n['INASY_runs']['values']} | - |"]
     t3 = results["table3"]
     lines += ["", f"## Table 3: trained in E1, tested in E2 ({p['short_test_steps']} steps, {p['networks']} networks)", "",
-              "| controller | collisions in E2, mean (SD) | paper | training NMSE in E1, mean (SD) | paper | coverage of E2 |",
+              "| controller | collisions in E2, mean (SD) | paper | training NMSE in E1 (against the labels fitted), mean (SD) | paper | coverage of E2 |",
               "|---|---|---|---|---|---|"]
     for config in ("RECNA1", "RECNA2", "RECNA3"):
         row = t3[config]
@@ -70,15 +72,24 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
               "|---|---|---|---|---|---|"]
     drift = p.get("student_drift_deg", 0)
     labels = {"INASY": "INASY", "RECNA": "RECNA (RECNA1)", "RECNA_drift": f"RECNA + {drift:g} deg drift"}
-    for name in ("INASY", "RECNA", "RECNA_drift"):
+    for name in ("INASY", "RECNA", "RECNA_networks", "RECNA_drift", "RECNA_drift_networks"):
         if name not in t4:
             continue
+        row = t4[name]
+        if name.endswith("_networks"):
+            base = name.removesuffix("_networks")
+            lines.append(f"| {labels[base]}, mean (SD) of {row['networks']} networks | {_ms(row['collisions'])} | - | "
+                         f"{_ms(row['captures'])} | - | {_ms(row['collisions_after_captures'])} |")
+            continue
         paper = PAPER["table4"].get(name, {"collisions": "-", "captures": "-"})
-        lines.append(f"| {labels[name]} | {t4[name]['collisions']} | {paper['collisions']} | "
-                     f"{t4[name]['captures']} | {paper['captures']} | {t4[name].get('collisions_after_captures', '-')} |")
+        which = ", network 0" if name != "INASY" else ""
+        lines.append(f"| {labels[name]}{which} | {row['collisions']} | {paper['collisions']} | "
+                     f"{row['captures']} | {paper['captures']} | {row.get('collisions_after_captures', '-')} |")
     lines += ["", "RECNA has no randomness of its own; the teacher explores with a small random drift that a "
-                  "regression cannot imitate (it averages it away). The second RECNA row adds such a drift "
-                  "(an Ornstein-Uhlenbeck wander, time constant 50 steps) to RECNA's output."]
+                  "regression cannot imitate (it averages it away). The RECNA + drift rows add such a drift "
+                  "(an Ornstein-Uhlenbeck wander, time constant 50 steps) to RECNA's output. Network 0 is the one "
+                  "in Fig. 5 and in E4; the claims compare the mean over the networks with INASY, because one "
+                  "deterministic network either settles into a loop that passes few targets or does not."]
     e4 = results["e4"]
     lines += ["", f"## E4: the reappearing target ({p['e4_steps']} steps; controllers from E3)", "",
               "| controller | captures | reappearances | mean steps from reappearance to capture | collisions |",
@@ -147,15 +158,16 @@ def explain(results: dict[str, Any]) -> list[str]:
                    + _count_evidence(by_name.get("E1: RECNA1 vs INASY collisions (mean per short test)")))
     t4 = results["table4"]
     if "E3: RECNA captures vs INASY" in failed:
-        out.append(f"E3 without drift: RECNA covered {t4['RECNA']['coverage']:.0%} of E3 against INASY's "
-                   f"{t4['INASY']['coverage']:.0%}: a deterministic student settles into loops (Fig. 5) that pass "
-                   "few of the corner targets; the teacher's random wander, which keeps it out of such loops, is "
-                   "noise to a regression and is averaged away.")
-    for key, label in (("RECNA", "RECNA"), ("RECNA_drift", "RECNA with drift")):
+        nets = t4["RECNA_networks"]
+        out.append(f"E3 without drift: the networks captured {', '.join(f'{v:.0f}' for v in nets['captures']['values'])} "
+                   f"targets against INASY's {t4['INASY']['captures']}: a deterministic student can settle into "
+                   "a loop (Fig. 5 shows network 0) that passes few of the corner targets; the teacher's random "
+                   "wander, which keeps it out of such loops, is noise to a regression and is averaged away.")
+    for key, label in (("RECNA_networks", "RECNA"), ("RECNA_drift_networks", "RECNA with drift")):
         row = t4.get(key)
-        if row and f"E3: {label} collisions vs INASY" in failed and row["collisions"]:
-            after, total = row.get("collisions_after_captures", 0), row["collisions"]
-            text = (f"E3, {label}: {after} of its {total} collisions came within 20 steps after a capture "
+        if row and f"E3: {label} collisions vs INASY" in failed and sum(row["collisions"]["values"]):
+            after, total = round(sum(row["collisions_after_captures"]["values"])), round(sum(row["collisions"]["values"]))
+            text = (f"E3, {label}: {after} of its networks' {total} collisions came within 20 steps after a capture "
                     f"(INASY: {t4['INASY'].get('collisions_after_captures', 0)} of {t4['INASY']['collisions']}). ")
             if 2 * after >= total:
                 text += ("Facing the walls behind a vanished corner target the teacher turns at the full 15 "

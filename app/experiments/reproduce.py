@@ -53,8 +53,9 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     short, long_ = plan.short_test_steps, plan.long_test_steps
 
     def fit_spec(config: str) -> dict:
-        return {"config": config, "input_scaling": plan.input_scaling,
+        spec = {"config": config, "input_scaling": plan.input_scaling,
                 "labels": "mean" if plan.label_samples else "commanded"}
+        return {**spec, "extend_saturated": plan.extend_saturated} if plan.extend_saturated else spec
 
     jobs: dict[str, Future] = {}
     jobs["inasy_e1_long"] = executor.submit(drive_trial, "E1", t1, steps=long_, seed=test_seed, record=True)
@@ -82,6 +83,11 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
                       "record": True, "probe_units": 7, "drift_std": drift}]
     jobs["recna_e3"] = executor.submit(fit_and_test, d3, fit_spec("RECNA1"), seed=seeds["nets"], index=0,
                                        tests=e3_tests)
+    for k in range(1, plan.e3_networks):       # the others: the E3 tests only, nothing recorded
+        jobs[f"recna_e3_net{k}"] = executor.submit(
+            fit_and_test, d3, fit_spec("RECNA1"), seed=seeds["nets"], index=k,
+            tests=[{"label": t["label"], "world": "E3", "steps": long_, "seed": test_seed, "drift_std": t["drift_std"]}
+                   for t in e3_tests if t["world"] == "E3"])
     jobs["inasy_e4"] = executor.submit(drive_trial, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
 
     names = {fut: name for name, fut in jobs.items()}
@@ -167,6 +173,15 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
         run["collisions_after_captures"] = collisions_after_captures(run["collision_steps"], run["capture_steps"])
     r["table4"] = {"INASY": _strip(inasy_e3), "RECNA": _strip(recna_e3),
                    "RECNA_fit": {k: v for k, v in done["recna_e3"].items() if k != "tests"}}
+    e3_nets = [done["recna_e3"]] + [done[f"recna_e3_net{k}"] for k in range(1, plan.e3_networks)]
+    for key, label in (("RECNA_networks", "E3"), ("RECNA_drift_networks", "E3 drift")):
+        if plan.student_drift_deg <= 0 and label.endswith("drift"):
+            continue
+        runs = [_test(n, label) for n in e3_nets]
+        r["table4"][key] = {"networks": len(runs), "collisions": _mean_sd([t["collisions"] for t in runs]),
+                            "captures": _mean_sd([t["captures"] for t in runs]),
+                            "collisions_after_captures": _mean_sd(
+                                [collisions_after_captures(t["collision_steps"], t["capture_steps"]) for t in runs])}
     traces["fig6_recna_e4_poses"] = recna_e4["poses"]
     traces["fig6_recna_e4_turns"] = recna_e4["turns"]
     traces["fig6_unit_traces"] = recna_e4["unit_traces"]
@@ -221,7 +236,7 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
         m = t3[config]["e2_collisions"]["mean"]
         claim(f"E2: {config} mean collisions per short test", f"{m:.2f}", f"<= {req[config]}",
               f"<= {goal[config]}", m <= req[config], m <= goal[config])
-    for label, key in (("RECNA", "RECNA"), ("RECNA with drift", "RECNA_drift")):
+    for label, key in (("RECNA", "RECNA_networks"), ("RECNA with drift", "RECNA_drift_networks")):
         if key in r["table4"]:
             _e3_claims(claim, label, r["table4"]["INASY"], r["table4"][key])
     s = r["smoothness"]
@@ -240,12 +255,16 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
     return claims
 
 
-def _e3_claims(claim, label: str, inasy3: dict, recna3: dict) -> None:
-    cap_ratio = recna3["captures"] / inasy3["captures"] if inasy3["captures"] else float(recna3["captures"] > 0)
-    claim(f"E3: {label} captures vs INASY", f"{recna3['captures']} vs {inasy3['captures']}"
+def _e3_claims(claim, label: str, inasy3: dict, networks: dict) -> None:
+    """The E3 claims for the mean of ``networks`` (each tested as long as INASY) against INASY's run."""
+    n = networks["networks"]
+    captures, collisions = networks["captures"]["mean"], networks["collisions"]["mean"]
+    of = f"mean of {n} networks" if n > 1 else "one network"
+    cap_ratio = captures / inasy3["captures"] if inasy3["captures"] else float(captures > 0)
+    claim(f"E3: {label} captures vs INASY", f"{captures:.1f} ({of}) vs {inasy3['captures']}"
           + (f" ({cap_ratio:.0%})" if inasy3["captures"] else " (INASY captured nothing)"),
           ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9)
-    claim(f"E3: {label} collisions vs INASY", f"{recna3['collisions']} vs {inasy3['collisions']}",
-          "<= 2 x INASY", "<= INASY", recna3["collisions"] <= 2 * max(inasy3["collisions"], 0),
-          recna3["collisions"] <= inasy3["collisions"],
-          counts=(recna3["collisions"], inasy3["collisions"], 2.0))
+    claim(f"E3: {label} collisions vs INASY", f"{collisions:.1f} ({of}) vs {inasy3['collisions']}",
+          "<= 2 x INASY", "<= INASY", collisions <= 2 * inasy3["collisions"], collisions <= inasy3["collisions"],
+          # n networks against one run of the same length: the bar on the summed count is 2 n x INASY
+          counts=(round(sum(networks["collisions"]["values"])), inasy3["collisions"], 2.0 * n))

@@ -71,7 +71,11 @@ class ModelEntry:
 
 @dataclass
 class FitSpec:
-    """What to fit: a Table 2 preset or a custom reservoir, and the ridge readout's settings."""
+    """What to fit: a Table 2 preset or a custom reservoir, and the ridge readout's settings.
+
+    The defaults are those ``recna reproduce`` fits with (``app.experiments.plan.FULL``): input
+    scaling, noise-averaged labels and the extended full-limit labels.
+    """
 
     preset: str = "RECNA1"            # RECNA1, RECNA2, RECNA3 or "custom"
     size: int = 400
@@ -81,7 +85,7 @@ class FitSpec:
     ridge: float = 1e-6
     washout: int = 100
     seed: int = 0
-    extend_saturated: float = 0.0     # 0: off; else the teacher's full-limit turns are fitted as +-this
+    extend_saturated: float = FULL.extend_saturated   # 0: off; else full-limit labels are fitted as +-this
     labels: str = "mean" if FULL.label_samples else "commanded"   # "mean": noise-averaged labels (app.demo)
 
     def build(self):

@@ -12,6 +12,7 @@ far; ``--labels mean`` fits noise-averaged labels throughout. After each round: 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 from concurrent.futures import ProcessPoolExecutor
@@ -26,6 +27,7 @@ def per_network(job):
     from app.demo import label_generator, load_demo, record_demo
     from app.episode import run_generators
     from app.experiments.trials import drive_trial, model_config
+    from app.recna import extend_saturated
     from app.recna import RecnaController
     from reservoir import ESN
     from sim import Simulator
@@ -34,12 +36,19 @@ def per_network(job):
 
     teacher, demo = teacher_and_demo("E1", seed, a.learn_steps, a.demo_steps, a.cache, a.label_samples)
     d = load_demo(demo)
-    data = [(d.inputs, d.labels(a.labels))]
+    setting = {"config": "RECNA1", "input_scaling": 3.0, **json.loads(a.setting)}
+    extend = setting.pop("extend_saturated", None)
+
+    def targets(demo):
+        y = demo.labels(a.labels)
+        return y if extend is None else extend_saturated(y, to=float(extend))
+
+    data = [(d.inputs, targets(d))]
     sim = Simulator(load_world("E1"))
     work = Path(tempfile.mkdtemp())
     results = []
     for rnd in range(a.rounds + 1):
-        esn = ESN(model_config({"config": "RECNA1", "input_scaling": 3.0}), seed=0, index=k)
+        esn = ESN(model_config(setting), seed=0, index=k)
         esn.fit(data, washout=100)
         model = work / f"m{rnd}.npz"
         esn.save(model)
@@ -55,7 +64,7 @@ def per_network(job):
                         driver=RecnaController(esn), label_samples=samples,
                         label_rng=label_generator(seed * 1000 + 5000 + 10 * k + rnd) if samples else None)
             agg = load_demo(path)
-            data.append((agg.inputs, agg.labels(a.labels)))
+            data.append((agg.inputs, targets(agg)))
     return seed, k, results
 
 
@@ -67,6 +76,8 @@ def main(argv=None) -> None:
                     help="fit the commands or the noise-averaged labels (of the demo and of every round)")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--round-steps", type=int, default=30_000)
+    ap.add_argument("--setting", default="{}", help="a JSON dict on top of RECNA1, input scaling 3 "
+                    "(reservoir keys and extend_saturated)")
     ap.add_argument("--test-steps", type=int, default=10_000)
     a = ap.parse_args(argv)
     one_blas_thread()

@@ -84,5 +84,13 @@ def test_lab_in_a_browser(tmp_path):
             wait_for(lambda: len(core.models) == 2, timeout=60, what="a readout fitted on both")
             page.get_by_text(" + ", exact=False).first.wait_for(timeout=20000)
             page.screenshot(path=str(ARTIFACTS / "lab-4-aggregation.png"), full_page=True)
+            # Lab recordings carry noise-averaged labels by default, and the fit used them.
+            from app.demo import load_demo
+
+            assert load_demo(core.recordings[agg].path).turn_mean is not None
+            assert all(m.notes["labels"] == "mean" for m in core.models.values())
+            page.get_by_text("Noise-averaged labels").first.scroll_into_view_if_needed()
+            page.get_by_text("Fit to").first.wait_for(timeout=10000)
+            page.screenshot(path=str(ARTIFACTS / "lab-5-labels.png"))
             ctx.close()
     assert lab_threads() == []

@@ -201,8 +201,8 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         if progress is not None:
             progress(done)
 
-    result = run_episode(sim, driver or averager or teacher, steps, rng, watchers=(watch,), progress=on_progress,
-                         progress_every=math.gcd(chunk, 1000), should_stop=should_stop)
+    result = run_episode(sim, driver or averager or teacher, steps, rng, watchers=(watch,),
+                         progress=on_progress, progress_every=math.gcd(chunk, 1000), should_stop=should_stop)
     write(result.steps, True)
     if progress is not None and result.steps % math.gcd(chunk, 1000):
         progress(result.steps)
@@ -291,8 +291,8 @@ def describe(demo: Demo) -> str:
             f"{int(demo.collision.sum())} collisions, {int(demo.capture.sum())} capture steps, "
             f"{'complete' if demo.complete else 'incomplete'}"
             + (f", driven by {m['driver']} and labelled by the teacher" if m.get("driver") else "")
-            + (f", labels averaged over {m['label_samples']} sensings" if demo.turn_mean is not None else ""))
+            + (f", labels averaged over {m.get('label_samples', '?')} sensings" if demo.turn_mean is not None else ""))
 
 
-__all__ = ["DEMO_FORMAT", "DEMO_KEYS", "DEMO_VERSION", "LABELS", "OPTIONAL_KEYS", "Demo", "DemoFileError", "describe",
-           "label_generator", "load_demo", "record_demo", "world_sha256"]
+__all__ = ["DEMO_FORMAT", "DEMO_KEYS", "DEMO_VERSION", "LABELS", "OPTIONAL_KEYS", "Demo", "DemoFileError",
+           "describe", "label_generator", "load_demo", "record_demo", "world_sha256"]

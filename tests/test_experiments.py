@@ -41,6 +41,12 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
     assert nets["networks"] == results["plan"]["e3_networks"] == len(nets["captures"]["values"]) > 1
     assert nets["captures"]["values"][0] == results["table4"]["RECNA"]["captures"]   # network 0 is the one shown
     assert "mean of 2 networks" in next(c["measured"] for c in results["claims"] if c["claim"] == "E3: RECNA captures vs INASY")
+    e3 = next(c for c in results["claims"] if c["claim"] == "E3: RECNA collisions vs INASY")
+    from app.experiments.report import excess_p_value
+
+    counts = e3["counts"]       # the networks' summed collisions over twice INASY's steps
+    assert counts["exposure"] == 2 and counts["RECNA"] == sum(nets["collisions"]["values"])
+    assert e3["p_value_at_bar"] == excess_p_value(counts["RECNA"], counts["INASY"], 2 * counts["bar_ratio"])
     counted = {c["claim"]: c["p_value_at_bar"] for c in results["claims"] if "p_value_at_bar" in c}
     assert any(k.startswith("E1: RECNA1 vs INASY") for k in counted)
     assert any(k.startswith("E3: RECNA collisions") for k in counted)

@@ -137,8 +137,10 @@ def _count_evidence(claim: dict[str, Any] | None) -> str:
     counts, p = claim["counts"], claim["p_value_at_bar"]
     verdict = ("so RECNA's rate is above that bar, not only its count" if p < 0.05 else
                "so these counts are too few to tell whether RECNA's rate is above that bar")
+    exposure = counts.get("exposure", 1.0)
+    over = f" (RECNA's {counts['RECNA']} over {exposure:g} times INASY's steps)" if exposure != 1 else ""
     return (f"If RECNA's rate were exactly {counts['bar_ratio']:g} x INASY's, a split of "
-            f"{counts['RECNA'] + counts['INASY']} events this uneven or more would happen with probability "
+            f"{counts['RECNA'] + counts['INASY']} events{over} this uneven or more would happen with probability "
             f"{p:.2g} (one-sided binomial test), {verdict}.")
 
 

@@ -208,11 +208,12 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
         entry = {"claim": name, "measured": measured, "required": required, "goal": goal,
                  "required_held": bool(held_required), "goal_held": bool(held_goal)}
         if counts is not None:
-            # (RECNA's events, INASY's, the bar's ratio), equal exposure: how likely a split this
-            # uneven is if RECNA's rate sat exactly at the bar (report.excess_p_value).
+            # (RECNA's events, INASY's, the bar's ratio[, RECNA's exposure in INASY's]): how likely
+            # a split this uneven is if RECNA's rate sat exactly at the bar (report.excess_p_value).
             count, reference, ratio = int(counts[0]), int(counts[1]), float(counts[2])
-            entry["counts"] = {"RECNA": count, "INASY": reference, "bar_ratio": ratio}
-            entry["p_value_at_bar"] = excess_p_value(count, reference, ratio)
+            exposure = float(counts[3]) if len(counts) > 3 else 1.0
+            entry["counts"] = {"RECNA": count, "INASY": reference, "bar_ratio": ratio, "exposure": exposure}
+            entry["p_value_at_bar"] = excess_p_value(count, reference, ratio * exposure)
         claims.append(entry)
 
     e1 = r["e1_networks"]
@@ -266,5 +267,5 @@ def _e3_claims(claim, label: str, inasy3: dict, networks: dict) -> None:
           ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9)
     claim(f"E3: {label} collisions vs INASY", f"{collisions:.1f} ({of}) vs {inasy3['collisions']}",
           "<= 2 x INASY", "<= INASY", collisions <= 2 * inasy3["collisions"], collisions <= inasy3["collisions"],
-          # n networks against one run of the same length: the bar on the summed count is 2 n x INASY
-          counts=(round(sum(networks["collisions"]["values"])), inasy3["collisions"], 2.0 * n))
+          # n networks, each as long as INASY's one run: n times INASY's exposure
+          counts=(round(sum(networks["collisions"]["values"])), inasy3["collisions"], 2.0, n))

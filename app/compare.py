@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from reservoir import nmse
-from sim import NO_EVENTS
+from sim import NO_EVENTS, Events, SimState, Simulator
 
 
 def roughness(turns: np.ndarray) -> float:
@@ -16,29 +16,58 @@ def roughness(turns: np.ndarray) -> float:
     return float(np.mean(np.abs(np.diff(turns)))) if turns.size > 1 else 0.0
 
 
+class MeanCommand:
+    """A frozen teacher's mean command over fresh sensings of one state (noise-averaged labels).
+
+    ``at(state, events)`` senses ``state`` ``samples`` times with ``rng`` (never the run's own
+    generator) and returns the mean of the commands the teacher would give on each, from its
+    present short-term state and with ``events`` (``Inasy.mean_turn``; the teacher is unchanged).
+    """
+
+    def __init__(self, teacher, sim: Simulator, samples: int, rng: np.random.Generator):
+        if samples < 1:
+            raise ValueError(f"a mean command needs at least 1 sensing, got {samples}")
+        if not hasattr(teacher, "mean_turn"):
+            raise ValueError(f"{getattr(teacher, 'name', type(teacher).__name__)} cannot give noise-averaged labels")
+        self.teacher, self.sim, self.samples, self.rng = teacher, sim, int(samples), rng
+
+    def at(self, state: SimState, events: Events) -> float:
+        return self.teacher.mean_turn((self.sim.sense(state, self.rng) for _ in range(self.samples)), events)
+
+
 class TeacherShadow:
     """A watcher that asks a frozen teacher what it would command on the driver's inputs.
 
     The teacher sees exactly the observation the driving controller acted on, and the events
-    of the step before (as it would if it were driving), but never moves the robot.
+    of the step before (as it would if it were driving), but never moves the robot. With a
+    ``mean`` (:class:`MeanCommand` of the same teacher) it also records, in ``means``, the
+    teacher's mean command over fresh sensings of each state, and reports the driver against it.
     """
 
-    def __init__(self, teacher, steps: int):
+    def __init__(self, teacher, steps: int, *, mean: "MeanCommand | None" = None):
         self.teacher = teacher
         self.teacher.reset()
         self.turns = np.empty(steps)
+        self.mean = mean
+        self.means = np.empty(steps) if mean is not None else None
         self._events = NO_EVENTS
 
     def __call__(self, t, state, observation, turn, events, new_state) -> None:
+        if self.mean is not None:
+            self.means[t] = self.mean.at(state, self._events)
         self.turns[t] = self.teacher.act(observation, self._events)
         self._events = events
 
     def report(self, student_turns: np.ndarray) -> dict:
         n = len(student_turns)
         teacher = self.turns[:n]
-        return {"nmse_vs_teacher": float(nmse(teacher, student_turns)),
-                "roughness_student": roughness(student_turns),
-                "roughness_teacher_shadow": roughness(teacher)}
+        out = {"nmse_vs_teacher": float(nmse(teacher, student_turns)),
+               "roughness_student": roughness(student_turns),
+               "roughness_teacher_shadow": roughness(teacher)}
+        if self.means is not None:
+            out["nmse_vs_teacher_mean"] = float(nmse(self.means[:n], student_turns))
+            out["roughness_teacher_mean"] = roughness(self.means[:n])
+        return out
 
 
 def reappearance_delays(respawn_steps: list[int], capture_steps: list[int]) -> dict[str, Any]:

@@ -138,10 +138,11 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         raise ValueError("record_demo needs a frozen teacher (learning=False); use teacher.frozen()")
     if label_samples < 0:
         raise ValueError(f"label_samples must be >= 0, got {label_samples}")
-    if label_samples and not hasattr(teacher, "mean_turn"):
-        raise ValueError(f"{getattr(teacher, 'name', type(teacher).__name__)} cannot give noise-averaged labels")
     if label_samples and label_rng is None:
         raise ValueError("label_samples needs a label_rng")
+    from app.compare import MeanCommand, TeacherShadow
+
+    mean = MeanCommand(teacher, sim, label_samples, label_rng) if label_samples else None
     n = sim.params.n_sensors
     inputs = np.empty((steps, 2 * n), dtype=np.float32)
     turns = np.empty(steps, dtype=np.float32)
@@ -150,12 +151,11 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
     capture = np.zeros(steps, dtype=bool)
     means = np.empty(steps, dtype=np.float32) if label_samples else None
 
-    averager = _MeanLabeller(teacher, sim, label_samples, label_rng) if label_samples else None
-    label = None
+    label = averaging = None
     if driver is not None:
-        from app.compare import TeacherShadow
-
-        label = TeacherShadow(averager or teacher, steps)
+        label = TeacherShadow(teacher, steps, mean=mean)     # the teacher labels another driver
+    elif mean is not None:
+        averaging = _AveragingTeacher(teacher, mean, sim)     # the mean is taken before it acts
 
     def watch(t, state, observation, turn, events, new_state):
         inputs[t, :n] = observation.distance
@@ -163,13 +163,13 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         if label is None:
             turns[t] = turn
         else:
-            if averager is not None:
-                averager.at = state
             label(t, state, observation, turn, events, new_state)
             turns[t] = label.turns[t]
-        if averager is not None:
-            means[t] = averager.last_mean
-            averager.at = new_state
+        if label is not None and means is not None:
+            means[t] = label.means[t]
+        elif averaging is not None:
+            means[t] = averaging.last_mean
+            averaging.at = new_state
         poses[t, 0] = state.x
         poses[t, 1] = state.y
         poses[t, 2] = state.heading
@@ -201,7 +201,7 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         if progress is not None:
             progress(done)
 
-    result = run_episode(sim, driver or averager or teacher, steps, rng, watchers=(watch,),
+    result = run_episode(sim, driver or averaging or teacher, steps, rng, watchers=(watch,),
                          progress=on_progress, progress_every=math.gcd(chunk, 1000), should_stop=should_stop)
     write(result.steps, True)
     if progress is not None and result.steps % math.gcd(chunk, 1000):
@@ -215,15 +215,14 @@ def label_generator(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
 
 
-class _MeanLabeller:
-    """The teacher, asked before each command for its mean command over fresh sensings.
+class _AveragingTeacher:
+    """The driving teacher, asked before each command for its mean command (``last_mean``).
 
-    ``at`` is the state where the coming observation was sensed (the recorder sets it); the
-    mean over ``samples`` observations sensed there with ``rng`` is left in ``last_mean``.
+    ``at`` is the state where the coming observation was sensed; the recorder sets it.
     """
 
-    def __init__(self, teacher, sim: Simulator, samples: int, rng: np.random.Generator):
-        self.teacher, self.sim, self.samples, self.rng = teacher, sim, samples, rng
+    def __init__(self, teacher, mean, sim: Simulator):
+        self.teacher, self.mean, self.sim = teacher, mean, sim
         self.name = getattr(teacher, "name", type(teacher).__name__)
         self.learning = False
         self.at = sim.initial_state()
@@ -234,8 +233,7 @@ class _MeanLabeller:
         self.at = self.sim.initial_state()
 
     def act(self, observation, events) -> float:
-        resensed = (self.sim.sense(self.at, self.rng) for _ in range(self.samples))
-        self.last_mean = self.teacher.mean_turn(resensed, events)
+        self.last_mean = self.mean.at(self.at, events)
         return self.teacher.act(observation, events)
 
 

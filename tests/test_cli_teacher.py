@@ -116,6 +116,25 @@ def test_record_and_fit_noise_averaged_labels(teacher_file, tmp_path, capsys):
     assert not (tmp_path / "x.npz").exists()
 
 
+def test_eval_compares_with_the_teachers_mean_command(teacher_file, tmp_path, capsys):
+    """``eval --compare-teacher T --label-samples K`` also reports the driver against the teacher's
+    mean command over K sensings, which is smoother than the teacher's own commands."""
+    demo, model = tmp_path / "d.npz", tmp_path / "m.npz"
+    assert main(["record", "--world", "E1", "--teacher", str(teacher_file), "--steps", "1500", "--seed", "4",
+                 "--out", str(demo), "--label-samples", "4"]) == 0
+    assert main(["fit", "--demo", str(demo), "--labels", "mean", "--size", "60", "--out", str(model)]) == 0
+    capsys.readouterr()
+    argv = ["eval", "--world", "E1", "--controller", str(model), "--steps", "1000", "--seed", "5",
+            "--compare-teacher", str(teacher_file), "--json"]
+    assert main(argv) == 0
+    plain = last_json(capsys)
+    assert main(argv + ["--label-samples", "8"]) == 0
+    s = last_json(capsys)
+    assert "nmse_vs_teacher_mean" not in plain and 0 < s["nmse_vs_teacher_mean"] < 2
+    assert s["nmse_vs_teacher"] == plain["nmse_vs_teacher"]       # the same run and the same shadow
+    assert s["roughness_teacher_mean"] < s["roughness_teacher_shadow"]
+
+
 @pytest.mark.parametrize("argv, needle", [
     (["eval", "--world", "E1", "--controller", "reflex", "--steps", "0", "--seed", "1"], "--steps"),
     (["eval", "--world", "E1", "--controller", "reflex", "--steps", "-5", "--seed", "1"], "--steps"),
@@ -130,6 +149,8 @@ def test_record_and_fit_noise_averaged_labels(teacher_file, tmp_path, capsys):
     (["record", "--world", "E1", "--teacher", "reflex", "--steps", "10", "--seed", "1", "--out", "x.npz",
       "--label-samples", "-2"], "--label-samples"),
     (["reproduce", "--out", "r", "--label-samples", "-1"], "--label-samples"),
+    (["eval", "--world", "E1", "--controller", "reflex", "--steps", "10", "--seed", "1", "--label-samples", "3"],
+     "--label-samples needs --compare-teacher"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

@@ -6,10 +6,12 @@ import argparse
 
 import numpy as np
 
-from app.commands.teach import positive_int, seed_int
-from app.compare import TeacherShadow, reappearance_delays
+from app.commands.teach import non_negative_int, positive_int, seed_int
+from app.compare import MeanCommand, TeacherShadow, reappearance_delays
 from app.controllers import ControllerFileError, load_controller
+from app.demo import label_generator
 from app.episode import run_episode, run_generators
+from app.errors import UsageError
 from app.output import emit, progress
 from sim import RobotParams, Simulator
 from reservoir import ReservoirFileError
@@ -31,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--compare-teacher", metavar="TEACHER.npz",
                         help="also report how closely the driver's turn follows what this teacher would "
                              "command on the same inputs (NMSE) and both outputs' roughness")
+    parser.add_argument("--label-samples", type=non_negative_int, default=0, metavar="K",
+                        help="with --compare-teacher, also compare with the teacher's mean command over K "
+                             "fresh sensings of each state (what a model fitted with --labels mean learns)")
     parser.add_argument("--trajectory", metavar="FILE.npz", help="save poses and turns here (atomically)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
@@ -48,8 +53,16 @@ def run(args: argparse.Namespace) -> int:
         teacher = load_controller(args.compare_teacher, rng=np.random.default_rng(np.random.SeedSequence(args.seed).spawn(3)[2]))
         if getattr(teacher, "learning", False):
             teacher.learning = False
-        shadow = TeacherShadow(teacher, args.steps)
+        mean = None
+        if args.label_samples:
+            try:
+                mean = MeanCommand(teacher, sim, args.label_samples, label_generator(args.seed))
+            except ValueError as exc:
+                raise UsageError(f"--label-samples: {exc}") from None
+        shadow = TeacherShadow(teacher, args.steps, mean=mean)
         watchers.append(shadow)
+    elif args.label_samples:
+        raise UsageError("--label-samples needs --compare-teacher")
     with progress(args.steps, f"eval {world.name}") as bar:
         result = run_episode(sim, controller, args.steps, sim_rng, watchers=watchers,
                              record=bool(args.trajectory) or shadow is not None,
@@ -73,8 +86,13 @@ def run(args: argparse.Namespace) -> int:
         summary.update({"teacher": args.compare_teacher, **{k: round(v, 4) for k, v in comparison.items()}})
         lines.append(f"  vs teacher: NMSE {comparison['nmse_vs_teacher']:.3f} of the driver's turn against "
                      f"{args.compare_teacher}'s on the same inputs")
+        if "nmse_vs_teacher_mean" in comparison:
+            lines.append(f"  vs teacher's mean over {args.label_samples} sensings: NMSE "
+                         f"{comparison['nmse_vs_teacher_mean']:.3f}")
         lines.append(f"  roughness  driver {comparison['roughness_student']:.3f}, teacher "
-                     f"{comparison['roughness_teacher_shadow']:.3f} deg/step (mean |change of turn| per step)")
+                     f"{comparison['roughness_teacher_shadow']:.3f} deg/step (mean |change of turn| per step)"
+                     + (f", teacher's mean {comparison['roughness_teacher_mean']:.3f}"
+                        if "roughness_teacher_mean" in comparison else ""))
     if args.trajectory:
         write_npz(args.trajectory, {"format": TRAJECTORY_FORMAT, "format_version": 1, "world": world.name,
                                     "controller": args.controller, "seed": args.seed, "steps": result.steps},

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from app.commands.teach import int_at_least, positive_int, seed_int
+from app.commands.teach import non_negative_int, positive_int, seed_int
 from app.controllers import BUILTIN_SPECS, ControllerFileError, load_controller
 from app.demo import DemoFileError, describe, label_generator, load_demo, record_demo
 from app.episode import run_generators
@@ -20,7 +20,6 @@ from worlds import WorldError, load_world
 NAME = "record"
 HELP = ("Record a demonstration (.npz) of a frozen teacher for imitation learning; with --driver, "
         "another controller drives and the teacher labels (data aggregation).")
-non_negative_int = int_at_least(0, "a whole number >= 0")
 ERRORS = (WorldError, TeacherFileError, ControllerFileError, DemoFileError)
 
 

@@ -32,6 +32,7 @@ def int_at_least(minimum: int, what: str) -> Callable[[str], int]:
 
 positive_int = int_at_least(1, "a positive integer")
 seed_int = int_at_least(0, "a non-negative integer seed")
+non_negative_int = int_at_least(0, "a whole number >= 0")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

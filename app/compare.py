@@ -16,6 +16,12 @@ def roughness(turns: np.ndarray) -> float:
     return float(np.mean(np.abs(np.diff(turns)))) if turns.size > 1 else 0.0
 
 
+def check_can_average(teacher) -> None:
+    """Raise ValueError unless ``teacher`` can give a mean command (has ``mean_turn``, as INASY)."""
+    if not hasattr(teacher, "mean_turn"):
+        raise ValueError(f"{getattr(teacher, 'name', type(teacher).__name__)} cannot give noise-averaged labels")
+
+
 class MeanCommand:
     """A frozen teacher's mean command over fresh sensings of one state (noise-averaged labels).
 
@@ -27,8 +33,7 @@ class MeanCommand:
     def __init__(self, teacher, sim: Simulator, samples: int, rng: np.random.Generator):
         if samples < 1:
             raise ValueError(f"a mean command needs at least 1 sensing, got {samples}")
-        if not hasattr(teacher, "mean_turn"):
-            raise ValueError(f"{getattr(teacher, 'name', type(teacher).__name__)} cannot give noise-averaged labels")
+        check_can_average(teacher)
         self.teacher, self.sim, self.samples, self.rng = teacher, sim, int(samples), rng
 
     def at(self, state: SimState, events: Events) -> float:

@@ -57,6 +57,12 @@ OPTIONAL_KEYS = ("turn_mean",)
 LABELS = ("commanded", "mean")
 
 
+def check_labels(kind: str) -> None:
+    """Raise ValueError unless ``kind`` is one of :data:`LABELS`."""
+    if kind not in LABELS:
+        raise ValueError(f"labels must be one of {', '.join(LABELS)}, got {kind!r}")
+
+
 class DemoFileError(ValueError):
     """A demonstration file is missing, corrupt, truncated, foreign or inconsistent (one line)."""
 
@@ -77,10 +83,9 @@ class Demo:
 
         Raises DemoFileError naming the file when ``"mean"`` labels were not recorded.
         """
+        check_labels(kind)
         if kind == "commanded":
             return self.turn
-        if kind != "mean":
-            raise ValueError(f"labels must be one of {', '.join(LABELS)}, got {kind!r}")
         if self.turn_mean is None:
             raise DemoFileError(f"{self.path or 'the demonstration'}: has no noise-averaged labels "
                                 f"(record it with label samples, e.g. recna record --label-samples 16)")
@@ -293,4 +298,4 @@ def describe(demo: Demo) -> str:
 
 
 __all__ = ["DEMO_FORMAT", "DEMO_KEYS", "DEMO_VERSION", "LABELS", "OPTIONAL_KEYS", "Demo", "DemoFileError",
-           "describe", "label_generator", "load_demo", "record_demo", "world_sha256"]
+           "check_labels", "describe", "label_generator", "load_demo", "record_demo", "world_sha256"]

@@ -78,6 +78,13 @@ def check_extended_target(to: float, *, max_turn: float = 15.0) -> None:
         raise ValueError(f"the extended target must exceed the actuator's {max_turn:g}-degree limit, got {to!r}")
 
 
+def training_targets(demo, *, labels: str = "commanded", extend_to: float | None = None) -> np.ndarray:
+    """A demonstration's training targets: its ``labels`` (``Demo.labels``), with the ones at
+    the actuator's limit fitted as +-``extend_to`` when given (:func:`extend_saturated`)."""
+    targets = demo.labels(labels)
+    return targets if extend_to is None else extend_saturated(targets, to=float(extend_to))
+
+
 def extend_saturated(turn: np.ndarray, *, to: float, max_turn: float = 15.0, tolerance: float = 0.1) -> np.ndarray:
     """Training targets with the teacher's turns at the actuator's limit pushed past it.
 

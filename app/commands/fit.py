@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from app.demo import LABELS, DemoFileError, load_demo
-from app.recna import extend_saturated
+from app.recna import check_extended_target, training_targets
 from app.errors import UsageError
 from app.output import emit, progress as progress_bar
 from reservoir import ESN, PRESETS, ESNConfig, ReservoirFileError, format_pools, parse_pools
@@ -62,12 +62,13 @@ def run(args: argparse.Namespace) -> int:
     out_folder = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(out_folder):
         raise UsageError(f"--out {args.out}: folder {out_folder} does not exist")
-    sequences = [read_demo(path, washout=args.washout, labels=args.labels) for path in args.demo]
     if args.extend_saturated is not None:
         try:
-            sequences = [(inputs, extend_saturated(turn, to=args.extend_saturated)) for inputs, turn in sequences]
+            check_extended_target(args.extend_saturated)
         except ValueError as exc:
             raise UsageError(f"--extend-saturated: {exc}") from None
+    sequences = [read_demo(path, washout=args.washout, labels=args.labels, extend_to=args.extend_saturated)
+                 for path in args.demo]
     total_steps = sum(len(turn) for _, turn in sequences)
 
     started = time.perf_counter()
@@ -115,11 +116,13 @@ def _config_from_args(args: argparse.Namespace) -> ESNConfig:
         raise UsageError(str(exc)) from None
 
 
-def read_demo(path: str, *, washout: int = 0, labels: str = "commanded") -> tuple[np.ndarray, np.ndarray]:
-    """A demonstration's (inputs (T, 34) float32, ``labels`` (T,) float32), checked for training."""
+def read_demo(path: str, *, washout: int = 0, labels: str = "commanded",
+              extend_to: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A demonstration's (inputs (T, 34) float32, targets (T,)), checked for training; the targets
+    are ``app.recna.training_targets(demo, labels=labels, extend_to=extend_to)``."""
     demo = load_demo(path)
     if demo.inputs.shape[1] != INPUT_DIM:
         raise DemoFileError(f"{path}: inputs have {demo.inputs.shape[1]} columns, a RECNA model takes {INPUT_DIM}")
     if demo.steps <= washout:
         raise DemoFileError(f"{path}: {demo.steps} steps, not more than the washout {washout}")
-    return demo.inputs, demo.labels(labels)
+    return demo.inputs, training_targets(demo, labels=labels, extend_to=extend_to)

@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from app.commands.teach import non_negative_int, positive_int, seed_int
+from app.compare import check_can_average
 from app.controllers import BUILTIN_SPECS, ControllerFileError, load_controller
 from app.demo import DemoFileError, describe, label_generator, load_demo, record_demo
 from app.episode import run_generators
@@ -57,8 +58,11 @@ def run(args: argparse.Namespace) -> int:
         driver = load_controller(args.driver, rng=driver_generator(args.seed))
         meta.update(driver_file=str(args.driver),
                     driver_sha256=None if args.driver in BUILTIN_SPECS else file_sha256(args.driver))
-    if args.label_samples and not hasattr(teacher, "mean_turn"):
-        raise UsageError(f"--label-samples: the teacher {args.teacher} cannot give noise-averaged labels")
+    if args.label_samples:
+        try:
+            check_can_average(teacher)
+        except ValueError as exc:
+            raise UsageError(f"--label-samples: {exc}") from None
     with progress(args.steps, f"record {world.name}") as bar:
         path = record_demo(sim, teacher, args.steps, sim_rng, args.out, chunk=args.chunk, meta_extra=meta,
                            progress=lambda done: bar.update(done - bar.n), driver=driver,

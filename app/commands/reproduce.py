@@ -6,6 +6,7 @@ import argparse
 import sys
 from dataclasses import replace
 
+from app.commands.teach import non_negative_int
 from app.errors import UsageError
 from app.experiments.executors import local_pool
 from app.experiments.plan import FULL, QUICK
@@ -19,7 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="folder for report.md, results.json, figures, files")
     parser.add_argument("--quick", action="store_true", help="fewer steps and networks, the same pipeline (about 30 s)")
     parser.add_argument("--seed", type=int, default=None, help="root seed (default: the plan's, 2009)")
-    parser.add_argument("--label-samples", type=int, default=None, metavar="K",
+    parser.add_argument("--label-samples", type=non_negative_int, default=None, metavar="K",
                         help="noise-averaged labels over K sensings a step (default: the plan's, 16); "
                              "0 fits the teacher's recorded commands, as the paper does")
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
@@ -31,8 +32,6 @@ def run(args: argparse.Namespace) -> int:
     if args.seed is not None:
         plan = replace(plan, seed=args.seed)
     if args.label_samples is not None:
-        if args.label_samples < 0:
-            raise UsageError(f"--label-samples must be >= 0, got {args.label_samples}")
         plan = replace(plan, label_samples=args.label_samples)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")

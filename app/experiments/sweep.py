@@ -28,7 +28,7 @@ from concurrent.futures import Executor, as_completed
 from pathlib import Path
 from typing import Any, Callable
 
-from app.demo import LABELS
+from app.demo import check_labels
 from app.errors import UsageError
 from app.experiments.trials import fit_and_test, model_config
 from app.recna import check_extended_target
@@ -94,8 +94,7 @@ def validate_spec(spec: Any, source: str = "<spec>") -> dict[str, Any]:
             model_config(cfg)
             if cfg.get("extend_saturated") is not None:
                 check_extended_target(float(cfg["extend_saturated"]))
-            if cfg.get("labels", "commanded") not in LABELS:
-                raise ValueError(f"labels must be one of {', '.join(LABELS)}, got {cfg['labels']!r}")
+            check_labels(cfg.get("labels", "commanded"))
         except (ValueError, TypeError, KeyError) as exc:
             raise bad(f"configuration {i} {json.dumps(cfg)}", str(exc)) from None
     return spec

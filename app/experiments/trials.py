@@ -36,14 +36,11 @@ def fit_model(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
     """Fit one reservoir (``spec`` plus ``seed``/``index``) on a demonstration's inputs -> turn
     (``spec["labels"]``: ``"commanded"``, the default, or ``"mean"``, see ``app.demo``)."""
     from app.demo import load_demo
+    from app.recna import training_targets
 
     demo = load_demo(demo_path)
     esn = ESN(model_config(spec, demo.inputs.shape[1]), seed=seed, index=index)
-    targets = demo.labels(spec.get("labels", "commanded"))
-    if spec.get("extend_saturated") is not None:
-        from app.recna import extend_saturated
-
-        targets = extend_saturated(targets, to=float(spec["extend_saturated"]))
+    targets = training_targets(demo, labels=spec.get("labels", "commanded"), extend_to=spec.get("extend_saturated"))
     started = time.perf_counter()
     nmse = esn.fit(demo.inputs, targets, washout=int(spec.get("washout", 100)),
                    ridge=float(spec.get("ridge", 1e-6)), state_noise=float(spec.get("state_noise", 1e-6)))

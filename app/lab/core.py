@@ -29,7 +29,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from app.demo import LABELS
+from app.demo import check_labels
 from app.episode import run_generators
 from app.experiments.plan import FULL
 from app.lab.jobs import Job, JobRunner
@@ -729,8 +729,10 @@ class LabCore:
             except ValueError as exc:
                 raise LabError(f"full turns fitted as: {exc} (0: off)") from None
         recs = [self.recordings[r] for r in names]
-        if spec.labels not in LABELS:
-            raise LabError(f"fit to: {spec.labels!r} is not one of {', '.join(LABELS)}")
+        try:
+            check_labels(spec.labels)
+        except ValueError as exc:
+            raise LabError(f"fit to: {exc}") from None
         unlabelled = [r.name for r in recs if spec.labels == "mean" and not r.meta.get("label_samples")]
         if unlabelled:
             raise LabError(f"{', '.join(unlabelled)}: recorded without noise-averaged labels "
@@ -743,14 +745,12 @@ class LabCore:
             job.check()
             demos = [load_demo(rec.path) for rec in recs]
             washout = min(int(spec.washout), max(0, min(d.steps for d in demos) - 2))
-            def targets(turn):
-                if spec.extend_saturated:
-                    from app.recna import extend_saturated
+            from app.recna import training_targets
 
-                    return extend_saturated(turn, to=float(spec.extend_saturated))
-                return np.asarray(turn, dtype=np.float64)
-
-            esn.fit([(np.asarray(d.inputs, dtype=np.float32), targets(d.labels(spec.labels))) for d in demos],
+            extend_to = spec.extend_saturated or None          # 0: off
+            esn.fit([(np.asarray(d.inputs, dtype=np.float32),
+                      np.asarray(training_targets(d, labels=spec.labels, extend_to=extend_to), dtype=np.float64))
+                     for d in demos],
                     washout=washout, ridge=float(spec.ridge), progress=job.set_progress)
             job.check()
             label = spec.preset if spec.preset != "custom" else f"N{esn.size}"

@@ -3,7 +3,8 @@
 Per learning seed and network k: RECNA1 (input scaling 3, index k) is fitted on the teacher's
 demonstration; each round it drives ``--round-steps`` in E1 while the teacher labels every step
 (``record_demo(..., driver=...)``, as ``recna record --driver``), and is refitted on everything so
-far; ``--labels mean`` fits noise-averaged labels throughout. After each round: E1 collisions in two ``--test-steps`` tests and E2 collisions in one.
+far; ``--labels mean`` fits noise-averaged labels throughout. After each round: E1 collisions in
+two ``--test-steps`` tests and E2 collisions in one.
 ``docs/reservoir.md``, "Data aggregation in E1", was measured with the defaults.
 
     .venv/bin/python docs/studies/e1_aggregation.py --seeds 1,2,3,4 --nets 4 --rounds 3
@@ -27,8 +28,7 @@ def per_network(job):
     from app.demo import label_generator, load_demo, record_demo
     from app.episode import run_generators
     from app.experiments.trials import drive_trial, model_config
-    from app.recna import extend_saturated
-    from app.recna import RecnaController
+    from app.recna import RecnaController, training_targets
     from reservoir import ESN
     from sim import Simulator
     from teacher import load_teacher
@@ -40,8 +40,7 @@ def per_network(job):
     extend = setting.pop("extend_saturated", None)
 
     def targets(demo):
-        y = demo.labels(a.labels)
-        return y if extend is None else extend_saturated(y, to=float(extend))
+        return training_targets(demo, labels=a.labels, extend_to=extend)
 
     data = [(d.inputs, targets(d))]
     sim = Simulator(load_world("E1"))

@@ -44,9 +44,13 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
     e3 = next(c for c in results["claims"] if c["claim"] == "E3: RECNA collisions vs INASY")
     from app.experiments.report import excess_p_value
 
-    counts = e3["counts"]       # the networks' summed collisions over twice INASY's steps
-    assert counts["exposure"] == 2 and counts["RECNA"] == sum(nets["collisions"]["values"])
-    assert e3["p_value_at_bar"] == excess_p_value(counts["RECNA"], counts["INASY"], 2 * counts["bar_ratio"])
+    runs = results["table4"]["INASY_runs"]      # INASY tested as often as the networks: run 0 is Fig. 5's
+    assert runs["runs"] == nets["networks"] and runs["collisions"]["values"][0] == results["table4"]["INASY"]["collisions"]
+    assert "mean of 2 runs" in e3["measured"]
+    counts = e3["counts"]       # summed collisions over equal numbers of equally long tests
+    assert counts["exposure"] == 1 and counts["RECNA"] == sum(nets["collisions"]["values"])
+    assert counts["INASY"] == sum(runs["collisions"]["values"])
+    assert e3["p_value_at_bar"] == excess_p_value(counts["RECNA"], counts["INASY"], counts["bar_ratio"])
     counted = {c["claim"]: c["p_value_at_bar"] for c in results["claims"] if "p_value_at_bar" in c}
     assert any(k.startswith("E1: RECNA1 vs INASY") for k in counted)
     assert any(k.startswith("E3: RECNA collisions") for k in counted)

@@ -72,10 +72,14 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
               "|---|---|---|---|---|---|"]
     drift = p.get("student_drift_deg", 0)
     labels = {"INASY": "INASY", "RECNA": "RECNA (RECNA1)", "RECNA_drift": f"RECNA + {drift:g} deg drift"}
-    for name in ("INASY", "RECNA", "RECNA_networks", "RECNA_drift", "RECNA_drift_networks"):
+    for name in ("INASY", "INASY_runs", "RECNA", "RECNA_networks", "RECNA_drift", "RECNA_drift_networks"):
         if name not in t4:
             continue
         row = t4[name]
+        if name == "INASY_runs":
+            lines.append(f"| INASY, mean (SD) of {row['runs']} runs | {_ms(row['collisions'])} | - | "
+                         f"{_ms(row['captures'])} | - | {_ms(row['collisions_after_captures'])} |")
+            continue
         if name.endswith("_networks"):
             base = name.removesuffix("_networks")
             lines.append(f"| {labels[base]}, mean (SD) of {row['networks']} networks | {_ms(row['collisions'])} | - | "
@@ -88,8 +92,10 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
     lines += ["", "RECNA has no randomness of its own; the teacher explores with a small random drift that a "
                   "regression cannot imitate (it averages it away). The RECNA + drift rows add such a drift "
                   "(an Ornstein-Uhlenbeck wander, time constant 50 steps) to RECNA's output. Network 0 is the one "
-                  "in Fig. 5 and in E4; the claims compare the mean over the networks with INASY, because one "
-                  "deterministic network either settles into a loop that passes few targets or does not."]
+                  "in Fig. 5 and in E4; the claims compare the mean over the networks with INASY's mean over as "
+                  "many runs (the first is the one in Fig. 5; each further run k has the test seed + k), because "
+                  "one deterministic network either settles into a loop that passes few targets or does not, and "
+                  "one run of a teacher that collides a few times per 100,000 steps is a draw too."]
     e4 = results["e4"]
     lines += ["", f"## E4: the reappearing target ({p['e4_steps']} steps; controllers from E3)", "",
               "| controller | captures | reappearances | mean steps from reappearance to capture | collisions |",
@@ -162,7 +168,7 @@ def explain(results: dict[str, Any]) -> list[str]:
     if "E3: RECNA captures vs INASY" in failed:
         nets = t4["RECNA_networks"]
         out.append(f"E3 without drift: the networks captured {', '.join(f'{v:.0f}' for v in nets['captures']['values'])} "
-                   f"targets against INASY's {t4['INASY']['captures']}: a deterministic student can settle into "
+                   f"targets against INASY's {_ms(t4['INASY_runs']['captures'])}: a deterministic student can settle into "
                    "a loop (Fig. 5 shows network 0) that passes few of the corner targets; the teacher's random "
                    "wander, which keeps it out of such loops, is noise to a regression and is averaged away.")
     for key, label in (("RECNA_networks", "RECNA"), ("RECNA_drift_networks", "RECNA with drift")):
@@ -170,7 +176,8 @@ def explain(results: dict[str, Any]) -> list[str]:
         if row and f"E3: {label} collisions vs INASY" in failed and sum(row["collisions"]["values"]):
             after, total = round(sum(row["collisions_after_captures"]["values"])), round(sum(row["collisions"]["values"]))
             text = (f"E3, {label}: {after} of its networks' {total} collisions came within 20 steps after a capture "
-                    f"(INASY: {t4['INASY'].get('collisions_after_captures', 0)} of {t4['INASY']['collisions']}). ")
+                    f"(INASY's runs: {round(sum(t4['INASY_runs']['collisions_after_captures']['values']))} of "
+                    f"{round(sum(t4['INASY_runs']['collisions']['values']))}). ")
             if 2 * after >= total:
                 text += ("Facing the walls behind a vanished corner target the teacher turns at the full 15 "
                          "degrees a step to its escape side; the student's turn there is a regression's smoothed "

@@ -73,6 +73,8 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
             jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, fit_spec(config),
                                                        seed=seeds["nets"], index=k, tests=tests)
     jobs["inasy_e3_long"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed, record=True)
+    for k in range(1, plan.e3_networks):       # INASY measured as often as the RECNA networks
+        jobs[f"inasy_e3_run{k}"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed + k)
     e3_tests = []
     for suffix, drift in (("", 0.0), (" drift", plan.student_drift_deg)):
         if suffix and drift <= 0:
@@ -173,6 +175,11 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
         run["collisions_after_captures"] = collisions_after_captures(run["collision_steps"], run["capture_steps"])
     r["table4"] = {"INASY": _strip(inasy_e3), "RECNA": _strip(recna_e3),
                    "RECNA_fit": {k: v for k, v in done["recna_e3"].items() if k != "tests"}}
+    inasy_runs = [inasy_e3] + [done[f"inasy_e3_run{k}"] for k in range(1, plan.e3_networks)]
+    r["table4"]["INASY_runs"] = {"runs": len(inasy_runs), "collisions": _mean_sd([t["collisions"] for t in inasy_runs]),
+                                 "captures": _mean_sd([t["captures"] for t in inasy_runs]),
+                                 "collisions_after_captures": _mean_sd(
+                                     [collisions_after_captures(t["collision_steps"], t["capture_steps"]) for t in inasy_runs])}
     e3_nets = [done["recna_e3"]] + [done[f"recna_e3_net{k}"] for k in range(1, plan.e3_networks)]
     for key, label in (("RECNA_networks", "E3"), ("RECNA_drift_networks", "E3 drift")):
         if plan.student_drift_deg <= 0 and label.endswith("drift"):
@@ -239,7 +246,7 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
               f"<= {goal[config]}", m <= req[config], m <= goal[config])
     for label, key in (("RECNA", "RECNA_networks"), ("RECNA with drift", "RECNA_drift_networks")):
         if key in r["table4"]:
-            _e3_claims(claim, label, r["table4"]["INASY"], r["table4"][key])
+            _e3_claims(claim, label, r["table4"]["INASY_runs"], r["table4"][key])
     s = r["smoothness"]
     if s["INASY"] is not None and s["RECNA1"] is not None:
         claim("Smoothness: RECNA1 roughness vs INASY (deg/step)", f"{s['RECNA1']:.3f} vs {s['INASY']:.3f}",
@@ -256,16 +263,19 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
     return claims
 
 
-def _e3_claims(claim, label: str, inasy3: dict, networks: dict) -> None:
-    """The E3 claims for the mean of ``networks`` (each tested as long as INASY) against INASY's run."""
-    n = networks["networks"]
+def _e3_claims(claim, label: str, inasy: dict, networks: dict) -> None:
+    """The E3 claims for the mean of ``networks`` against the mean of INASY's ``runs``, each run
+    and each network tested for the same steps."""
+    n, runs = networks["networks"], inasy["runs"]
     captures, collisions = networks["captures"]["mean"], networks["collisions"]["mean"]
+    inasy_captures, inasy_collisions = inasy["captures"]["mean"], inasy["collisions"]["mean"]
     of = f"mean of {n} networks" if n > 1 else "one network"
-    cap_ratio = captures / inasy3["captures"] if inasy3["captures"] else float(captures > 0)
-    claim(f"E3: {label} captures vs INASY", f"{captures:.1f} ({of}) vs {inasy3['captures']}"
-          + (f" ({cap_ratio:.0%})" if inasy3["captures"] else " (INASY captured nothing)"),
+    of_runs = f"mean of {runs} runs" if runs > 1 else "one run"
+    cap_ratio = captures / inasy_captures if inasy_captures else float(captures > 0)
+    claim(f"E3: {label} captures vs INASY", f"{captures:.1f} ({of}) vs {inasy_captures:.1f} ({of_runs})"
+          + (f" ({cap_ratio:.0%})" if inasy_captures else " (INASY captured nothing)"),
           ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9)
-    claim(f"E3: {label} collisions vs INASY", f"{collisions:.1f} ({of}) vs {inasy3['collisions']}",
-          "<= 2 x INASY", "<= INASY", collisions <= 2 * inasy3["collisions"], collisions <= inasy3["collisions"],
-          # n networks, each as long as INASY's one run: n times INASY's exposure
-          counts=(round(sum(networks["collisions"]["values"])), inasy3["collisions"], 2.0, n))
+    claim(f"E3: {label} collisions vs INASY", f"{collisions:.1f} ({of}) vs {inasy_collisions:.1f} ({of_runs})",
+          "<= 2 x INASY", "<= INASY", collisions <= 2 * inasy_collisions, collisions <= inasy_collisions,
+          # n networks against runs INASY runs of the same length: n / runs times INASY's exposure
+          counts=(round(sum(networks["collisions"]["values"])), round(sum(inasy["collisions"]["values"])), 2.0, n / runs))

@@ -1,0 +1,101 @@
+"""E1 corner diagnosis: what the teacher would do on the student's own path, up to each collision.
+
+One network is fitted as ``recna reproduce`` fits RECNA1 (or with ``--setting``) on a
+demonstration and driven in E1. At every step a frozen copy of the teacher shadows it
+(``app.compare.TeacherShadow``, with its own short-term state and the events of the step before)
+and gives its mean command over ``--samples`` fresh sensings of the pose (``MeanCommand``). Two
+twins of the network, stepped on the same path, separate the student's systematic answer from its
+sensor noise: one fed noise-free sensings, and the mean of ``--twins`` fed fresh noisy ones.
+Prints the last ``--window`` steps before each collision, and over the steps near a wall the
+slope of the student's turn (and of each twin's) against the teacher's mean.
+
+    .venv/bin/recna reproduce --out /tmp/repro
+    .venv/bin/python docs/studies/e1_corner.py --teacher /tmp/repro/teacher_E1.npz \\
+        --demo /tmp/repro/demo_E1.npz --index 4 --seed 2114
+
+``--index`` k with ``--seed`` 2110 + k is network k's 10k-step E1 test in ``recna reproduce``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+REPRODUCE = {"config": "RECNA1", "input_scaling": 5.0, "labels": "mean", "extend_saturated": 35.0}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--teacher", required=True, help="the frozen teacher (recna teach / reproduce)")
+    ap.add_argument("--demo", required=True, help="its demonstration, with noise-averaged labels for mean fits")
+    ap.add_argument("--setting", default="{}", help="a JSON dict on top of the recna reproduce RECNA1 setting")
+    ap.add_argument("--net-seed", type=int, default=2009, help="the networks' seed (recna reproduce: its root seed)")
+    ap.add_argument("--index", type=int, default=0, help="the network's index")
+    ap.add_argument("--seed", type=int, default=2110, help="the E1 test's seed")
+    ap.add_argument("--steps", type=int, default=10_000)
+    ap.add_argument("--samples", type=int, default=64, help="sensings per mean command")
+    ap.add_argument("--twins", type=int, default=8, help="re-sensed twins averaged")
+    ap.add_argument("--window", type=int, default=18, help="steps shown before each collision")
+    args = ap.parse_args(argv)
+
+    import numpy as np
+
+    from app.compare import MeanCommand, TeacherShadow
+    from app.controllers import load_controller
+    from app.episode import run_episode, run_generators
+    from app.experiments.trials import fit_model
+    from sim import NO_EVENTS, Simulator
+    from worlds import load_world
+
+    model = str(Path(tempfile.mkdtemp()) / "model.npz")
+    fit_model(args.demo, {**REPRODUCE, **json.loads(args.setting)}, seed=args.net_seed, index=args.index,
+              out_path=model)
+    world = load_world("E1")
+    sim = Simulator(world)
+    noise_free = Simulator(world, replace(sim.params, noise_std=0.0))
+    sim_rng, ctrl_rng = run_generators(args.seed)
+    student = load_controller(model, rng=ctrl_rng)
+    teacher = load_controller(args.teacher, rng=np.random.default_rng(args.seed + 1))
+    shadow = TeacherShadow(teacher, args.steps, mean=MeanCommand(teacher, sim, args.samples,
+                                                                 np.random.default_rng(args.seed + 2)))
+    twins = [load_controller(model, rng=np.random.default_rng(0)) for _ in range(args.twins + 1)]
+    for twin in twins:
+        twin.reset()
+    sense_rng = np.random.default_rng(args.seed + 3)
+    rows = np.empty((args.steps, 7))
+    previous = [NO_EVENTS]
+
+    def watch(t, state, observation, turn, events, new_state) -> None:
+        shadow(t, state, observation, turn, events, new_state)
+        clean_observation = noise_free.sense(state, sense_rng)
+        clean = twins[0].act(clean_observation, previous[0])
+        resensed = np.mean([twin.act(sim.sense(state, sense_rng), previous[0]) for twin in twins[1:]])
+        rows[t] = (state.x, state.y, state.heading, turn, clean, resensed, clean_observation.distance.min())
+        previous[0] = events
+
+    result = run_episode(sim, student, args.steps, sim_rng, watchers=(watch,))
+    rows = rows[:result.steps]
+    means = shadow.means[:result.steps]
+    print(f"network {args.index}, E1 test seed {args.seed}: {result.collisions} collisions at {result.collision_steps}")
+    for step in result.collision_steps:
+        print(f"--- collision at step {step}")
+        print("  step     x     y  heading  student  teacher mean  noise-free twin  re-sensed twins")
+        for t in range(max(0, step - args.window), step + 1):
+            x, y, heading, turn, clean, resensed, _ = rows[t]
+            print(f"{t:6d} {x:5.0f} {y:5.0f} {heading:8.0f} {turn:8.1f} {means[t]:13.1f} {clean:16.1f} {resensed:16.1f}")
+    near = rows[:, 6] < 0.3        # a wall within 0.3 of the range on some ray (noise-free)
+    if near.sum() > 2:
+        slope = {name: float(np.polyfit(means[near], rows[near, col], 1)[0])
+                 for name, col in (("student", 3), ("noise-free twin", 4), ("re-sensed twins", 5))}
+        print(f"near a wall ({int(near.sum())} steps): slope against the teacher's mean",
+              ", ".join(f"{k} {v:.2f}" for k, v in slope.items()))
+
+
+if __name__ == "__main__":
+    main()

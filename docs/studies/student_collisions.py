@@ -1,7 +1,7 @@
-"""E1 corner diagnosis: what the teacher would do on the student's own path, up to each collision.
+"""Student collisions: what the teacher would do on the student's own path, up to each collision.
 
 One network is fitted as ``recna reproduce`` fits RECNA1 (or with ``--setting``) on a
-demonstration and driven in E1. At every step a frozen copy of the teacher shadows it
+demonstration and driven in ``--world`` (E1 by default). At every step a frozen copy of the teacher shadows it
 (``app.compare.TeacherShadow``, with its own short-term state and the events of the step before)
 and gives its mean command over ``--samples`` fresh sensings of the pose (``MeanCommand``). Two
 twins of the network, stepped on the same path, separate the student's systematic answer from its
@@ -10,10 +10,12 @@ Prints the last ``--window`` steps before each collision, and over the steps nea
 slope of the student's turn (and of each twin's) against the teacher's mean.
 
     .venv/bin/recna reproduce --out /tmp/repro
-    .venv/bin/python docs/studies/e1_corner.py --teacher /tmp/repro/teacher_E1.npz \\
+    .venv/bin/python docs/studies/student_collisions.py --teacher /tmp/repro/teacher_E1.npz \\
         --demo /tmp/repro/demo_E1.npz --index 4 --seed 2114
 
-``--index`` k with ``--seed`` 2110 + k is network k's 10k-step E1 test in ``recna reproduce``.
+``--index`` k with ``--seed`` 2110 + k is network k's 10k-step E1 test in ``recna reproduce``;
+in E3 (``--world E3 --steps 100000``, the E3 teacher and demonstration) every network's test has
+``--seed 2109``.
 """
 
 from __future__ import annotations
@@ -37,7 +39,8 @@ def main(argv=None) -> None:
     ap.add_argument("--setting", default="{}", help="a JSON dict on top of the recna reproduce RECNA1 setting")
     ap.add_argument("--net-seed", type=int, default=2009, help="the networks' seed (recna reproduce: its root seed)")
     ap.add_argument("--index", type=int, default=0, help="the network's index")
-    ap.add_argument("--seed", type=int, default=2110, help="the E1 test's seed")
+    ap.add_argument("--world", default="E1", help="E1..E4 or a world file (default E1)")
+    ap.add_argument("--seed", type=int, default=2110, help="the test's seed")
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--samples", type=int, default=64, help="sensings per mean command")
     ap.add_argument("--twins", type=int, default=8, help="re-sensed twins averaged")
@@ -56,7 +59,7 @@ def main(argv=None) -> None:
     model = str(Path(tempfile.mkdtemp()) / "model.npz")
     fit_model(args.demo, {**REPRODUCE, **json.loads(args.setting)}, seed=args.net_seed, index=args.index,
               out_path=model)
-    world = load_world("E1")
+    world = load_world(args.world)
     sim = Simulator(world)
     noise_free = Simulator(world, replace(sim.params, noise_std=0.0))
     sim_rng, ctrl_rng = run_generators(args.seed)
@@ -82,13 +85,15 @@ def main(argv=None) -> None:
     result = run_episode(sim, student, args.steps, sim_rng, watchers=(watch,))
     rows = rows[:result.steps]
     means = shadow.means[:result.steps]
-    print(f"network {args.index}, E1 test seed {args.seed}: {result.collisions} collisions at {result.collision_steps}")
+    print(f"network {args.index}, {args.world} test seed {args.seed}: {result.collisions} collisions at {result.collision_steps}")
     for step in result.collision_steps:
         print(f"--- collision at step {step}")
-        print("  step     x     y  heading  student  teacher mean  noise-free twin  re-sensed twins")
+        print("  step     x     y  heading  student  teacher mean  noise-free twin  re-sensed twins  "
+              "nearest wall (noise-free, fraction of range)")
         for t in range(max(0, step - args.window), step + 1):
-            x, y, heading, turn, clean, resensed, _ = rows[t]
-            print(f"{t:6d} {x:5.0f} {y:5.0f} {heading:8.0f} {turn:8.1f} {means[t]:13.1f} {clean:16.1f} {resensed:16.1f}")
+            x, y, heading, turn, clean, resensed, nearest = rows[t]
+            print(f"{t:6d} {x:5.0f} {y:5.0f} {heading:8.0f} {turn:8.1f} {means[t]:13.1f} {clean:16.1f} {resensed:16.1f}"
+                  f"  {nearest:.2f}")
     near = rows[:, 6] < 0.3        # a wall within 0.3 of the range on some ray (noise-free)
     if near.sum() > 2:
         slope = {name: float(np.polyfit(means[near], rows[near, col], 1)[0])

@@ -72,30 +72,47 @@ class RecnaController:
         return self.esn.state
 
 
+#: Where :func:`extend_saturated` starts by default: the actuator's 15-degree limit, less 0.1.
+AT_LIMIT = 14.9
+
+
 def check_extended_target(to: float, *, max_turn: float = 15.0) -> None:
     """Raise ValueError unless ``to`` (the value full-limit turns are fitted as) exceeds ``max_turn``."""
     if not to > max_turn:
         raise ValueError(f"the extended target must exceed the actuator's {max_turn:g}-degree limit, got {to!r}")
 
 
-def training_targets(demo, *, labels: str = "commanded", extend_to: float | None = None) -> np.ndarray:
-    """A demonstration's training targets: its ``labels`` (``Demo.labels``), with the ones at
-    the actuator's limit fitted as +-``extend_to`` when given (:func:`extend_saturated`)."""
+def check_extend_from(at_least: float, *, max_turn: float = 15.0) -> None:
+    """Raise ValueError unless ``0 < at_least <= max_turn`` (the smallest turn that is extended)."""
+    if not 0 < at_least <= max_turn:
+        raise ValueError(f"the turn extended from must be in (0, {max_turn:g}] degrees, got {at_least!r}")
+
+
+def training_targets(demo, *, labels: str = "commanded", extend_to: float | None = None,
+                     extend_from: float | None = None) -> np.ndarray:
+    """A demonstration's training targets: its ``labels`` (``Demo.labels``), with the turns of at
+    least ``extend_from`` degrees (default :data:`AT_LIMIT`) fitted as +-``extend_to`` when that is
+    given (:func:`extend_saturated`)."""
     targets = demo.labels(labels)
-    return targets if extend_to is None else extend_saturated(targets, to=float(extend_to))
+    if extend_to is None:
+        return targets
+    return extend_saturated(targets, to=float(extend_to), at_least=AT_LIMIT if extend_from is None else float(extend_from))
 
 
-def extend_saturated(turn: np.ndarray, *, to: float, max_turn: float = 15.0, tolerance: float = 0.1) -> np.ndarray:
-    """Training targets with the teacher's turns at the actuator's limit pushed past it.
+def extend_saturated(turn: np.ndarray, *, to: float, at_least: float = AT_LIMIT, max_turn: float = 15.0) -> np.ndarray:
+    """Training targets with the teacher's hard turns pushed past the actuator's limit.
 
-    Every ``turn`` with ``|turn| >= max_turn - tolerance`` becomes ``sign(turn) * to`` (``to`` >
-    ``max_turn``); the rest is unchanged (a copy, float64). A least-squares readout fitted to
-    clipped targets averages toward them and turns less than the teacher where the teacher was at
-    full turn (E3's escape after a capture). Fitted to the extended targets, it crosses the limit
-    there, and the controller's clip to ``max_turn`` gives the full turn.
+    Every ``turn`` with ``|turn| >= at_least`` becomes ``sign(turn) * to`` (``to`` > ``max_turn``,
+    ``0 < at_least <= max_turn``); the rest is unchanged (a copy, float64). A least-squares readout
+    fitted to the teacher's turns averages toward them and turns less than the teacher where the
+    teacher turned hard (E3's escape after a capture; a wall met near square on, where the side of
+    the turn flips with the threat's bearing). Fitted to the extended targets, it crosses the limit
+    there, and the controller's clip to ``max_turn`` gives the full turn. By default only turns at
+    the limit are extended; ``recna reproduce`` extends every turn of at least 10 degrees.
     """
     check_extended_target(to, max_turn=max_turn)
+    check_extend_from(at_least, max_turn=max_turn)
     out = np.asarray(turn, dtype=np.float64).copy()
-    at_limit = np.abs(out) >= max_turn - tolerance
-    out[at_limit] = np.sign(out[at_limit]) * to
+    hard = np.abs(out) >= at_least
+    out[hard] = np.sign(out[hard]) * to
     return out

@@ -134,6 +134,8 @@ def test_sweep_on_a_local_dask_cluster(tmp_path, reflex_demo):
     ({"grid": {"config": ["RECNA9"]}}, "RECNA9"),
     ({"networks": 0}, "networks"),
     ({"grid": {"extend_saturated": [10]}}, "must exceed"),
+    ({"grid": {"extend_from": [10]}}, "extend_from needs extend_saturated"),
+    ({"grid": {"extend_saturated": [30], "extend_from": [0]}}, "must be in (0, 15]"),
     ({"grid": {"labels": ["averaged"]}}, "labels must be one of"),
     ({"grid": {"labels": ["mean"]}}, "has no noise-averaged labels"),   # the reflex demo has none
 ])

@@ -138,6 +138,8 @@ def test_record_driven_by_a_model_and_fit_on_both(tmp_path):
             core.fit([demo, "gone"], SMALL)
         with pytest.raises(LabError, match="15-degree limit"):
             core.fit(demo, replace(SMALL, extend_saturated=10.0))
+        with pytest.raises(LabError, match=r"hard turns from: .* in \(0, 15\]"):
+            core.fit(demo, replace(SMALL, extend_saturated=30.0, extend_from=20.0))
     finally:
         core.stop()
 
@@ -181,8 +183,9 @@ def test_fit_to_noise_averaged_or_commanded_labels(tmp_path):
         assert load_demo(core.recordings["averaged"].path).turn_mean is not None
         assert load_demo(core.recordings["plain"].path).turn_mean is None
         assert SMALL.labels == "mean"
-        fits = [core.fit("averaged", SMALL, name="mean"),
-                core.fit("averaged", replace(SMALL, labels="commanded"), name="commanded")]
+        plain = replace(SMALL, extend_saturated=0.0)      # the labels as recorded, nothing extended
+        fits = [core.fit("averaged", plain, name="mean"),
+                core.fit("averaged", replace(plain, labels="commanded"), name="commanded")]
         for job in fits:
             assert job.wait(60) and job.status == "done", job.message
         assert core.models["mean"].notes["labels"] == "mean"

@@ -87,6 +87,30 @@ def test_fit_extend_saturated_reaches_the_full_turn_where_the_teacher_did(tmp_pa
                                   [20.0, -20.0, 14.0, -3.0])
     with pytest.raises(ValueError, match="exceed"):
         extend_saturated(turn, to=15)
+    # from a lower threshold: every hard turn, not only those at the limit
+    np.testing.assert_array_equal(extend_saturated(np.array([15.0, -11.0, 9.9, -3.0]), to=20, at_least=10),
+                                  [20.0, -20.0, 9.9, -3.0])
+    for bad in (0.0, 15.5):
+        with pytest.raises(ValueError, match=r"in \(0, 15\]"):
+            extend_saturated(turn, to=20, at_least=bad)
+
+
+def test_fit_extend_from_extends_every_hard_turn(tmp_path, capsys):
+    """--extend-from 10: the turns of 10-15 degrees are fitted as +-DEG too, so the readout
+    reaches the limit on more of them than when only the turns at the limit are extended."""
+    rng = np.random.default_rng(4)
+    inputs = rng.random((1500, 34)).astype(np.float32)
+    turn = np.clip(14 * np.tanh(3 * (inputs[:, 8] - inputs[:, 9])), -15, 15).astype(np.float32)   # never at 15
+    demo = write_demo(tmp_path / "hard.npz", steps=1500, inputs=inputs, turn=turn)
+    for name, extra in (("limit", []), ("from10", ["--extend-from", "10"])):
+        assert main(["fit", "--demo", demo, "--size", "60", "--out", str(tmp_path / f"{name}.npz"), "--json",
+                     "--extend-saturated", "25", *extra]) == 0
+    summaries = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines() if line.startswith("{")]
+    assert [s["extend_from"] for s in summaries] == [14.9, 10.0]
+    hard = np.abs(turn) >= 10
+    reached = {name: float(np.mean(np.abs(ESN.load(tmp_path / f"{name}.npz").predict(inputs)[hard]) >= 14.9))
+               for name in ("limit", "from10")}
+    assert reached["from10"] > reached["limit"] + 0.2, reached
 
 
 @pytest.mark.parametrize("make_demo, extra, message", [
@@ -105,6 +129,8 @@ def test_fit_extend_saturated_reaches_the_full_turn_where_the_teacher_did(tmp_pa
     (lambda p: write_demo(p), ["--input-scaling", "-1"], "input_scaling"),
     (lambda p: write_demo(p), ["--ridge", "-1"], "ridge must be"),
     (lambda p: write_demo(p), ["--extend-saturated", "12"], "--extend-saturated: the extended target must exceed"),
+    (lambda p: write_demo(p), ["--extend-from", "10"], "--extend-from needs --extend-saturated"),
+    (lambda p: write_demo(p), ["--extend-saturated", "25", "--extend-from", "16"], r"--extend-from: .* in \(0, 15\]"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, make_demo, extra, message):
     demo = tmp_path / "demo.npz"

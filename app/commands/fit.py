@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from app.demo import LABELS, DemoFileError, load_demo
-from app.recna import check_extended_target, training_targets
+from app.recna import AT_LIMIT, check_extend_from, check_extended_target, training_targets
 from app.errors import UsageError
 from app.output import emit, progress as progress_bar
 from reservoir import ESN, PRESETS, ESNConfig, ReservoirFileError, format_pools, parse_pools
@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pools", help='override the pools, "fraction:leak,...", e.g. "0.5:0.1,0.5:1"')
     parser.add_argument("--spectral-radius", type=float, help="override the spectral radius (0.9)")
     parser.add_argument("--input-scaling", type=float,
-                        help="multiply the paper's +-0.2 input weights by this (default 1; recna reproduce uses 3)")
+                        help="multiply the paper's +-0.2 input weights by this (default 1; recna reproduce uses 5)")
     parser.add_argument("--form", choices=("paper", "common"), help="state update form (default paper)")
     parser.add_argument("--dtype", choices=("float32", "float64"), help="simulation dtype (default float32)")
     parser.add_argument("--ridge", type=float, default=1e-6, help="per-sample ridge (default 1e-6)")
@@ -44,6 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="fit the teacher's turns at the 15-degree limit as +-DEG (> 15; the "
                              "controller still clips to 15): a readout that reaches full turn where "
                              "the teacher did (docs/reservoir.md, 'Saturated targets'); off by default")
+    parser.add_argument("--extend-from", type=float, metavar="DEG",
+                        help="with --extend-saturated, extend every turn of at least DEG degrees (in "
+                             "(0, 15]; default 14.9, the turns at the limit; recna reproduce uses 10)")
     parser.add_argument("--labels", choices=LABELS, default="commanded",
                         help="fit the teacher's commands (default) or their noise-averaged means "
                              "(a demo recorded with --label-samples)")
@@ -67,7 +70,15 @@ def run(args: argparse.Namespace) -> int:
             check_extended_target(args.extend_saturated)
         except ValueError as exc:
             raise UsageError(f"--extend-saturated: {exc}") from None
-    sequences = [read_demo(path, washout=args.washout, labels=args.labels, extend_to=args.extend_saturated)
+    if args.extend_from is not None:
+        if args.extend_saturated is None:
+            raise UsageError("--extend-from needs --extend-saturated (the value the turns are fitted as)")
+        try:
+            check_extend_from(args.extend_from)
+        except ValueError as exc:
+            raise UsageError(f"--extend-from: {exc}") from None
+    sequences = [read_demo(path, washout=args.washout, labels=args.labels, extend_to=args.extend_saturated,
+                           extend_from=args.extend_from)
                  for path in args.demo]
     total_steps = sum(len(turn) for _, turn in sequences)
 
@@ -92,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
         "form": config.form, "dtype": config.dtype, "seed": args.seed, "index": args.index,
         "ridge": args.ridge, "washout": args.washout, "state_noise": args.state_noise,
         "extend_saturated": args.extend_saturated, "labels": args.labels,
+        "extend_from": (AT_LIMIT if args.extend_from is None else args.extend_from) if args.extend_saturated else None,
         "steps": total_steps, "training_steps": esn.training["training_steps"],
         "training_nmse": training_nmse, "seconds": round(seconds, 4),
     }
@@ -117,12 +129,12 @@ def _config_from_args(args: argparse.Namespace) -> ESNConfig:
 
 
 def read_demo(path: str, *, washout: int = 0, labels: str = "commanded",
-              extend_to: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+              extend_to: float | None = None, extend_from: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A demonstration's (inputs (T, 34) float32, targets (T,)), checked for training; the targets
-    are ``app.recna.training_targets(demo, labels=labels, extend_to=extend_to)``."""
+    are ``app.recna.training_targets(demo, labels=labels, extend_to=extend_to, extend_from=extend_from)``."""
     demo = load_demo(path)
     if demo.inputs.shape[1] != INPUT_DIM:
         raise DemoFileError(f"{path}: inputs have {demo.inputs.shape[1]} columns, a RECNA model takes {INPUT_DIM}")
     if demo.steps <= washout:
         raise DemoFileError(f"{path}: {demo.steps} steps, not more than the washout {washout}")
-    return demo.inputs, training_targets(demo, labels=labels, extend_to=extend_to)
+    return demo.inputs, training_targets(demo, labels=labels, extend_to=extend_to, extend_from=extend_from)

@@ -11,6 +11,7 @@ from app.errors import UsageError
 from app.experiments.executors import local_pool
 from app.experiments.plan import FULL, QUICK
 from app.output import emit
+from app.recna import check_extend_from, check_extended_target
 
 NAME = "reproduce"
 HELP = "Run the paper's section-4 experiments from scratch; write report.md, results.json and figures."
@@ -23,6 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--label-samples", type=non_negative_int, default=None, metavar="K",
                         help="noise-averaged labels over K sensings a step (default: the plan's, 16); "
                              "0 fits the teacher's recorded commands, as the paper does")
+    parser.add_argument("--extend-saturated", type=float, default=None, metavar="DEG",
+                        help="fit the teacher's hard turns as +-DEG (> 15; default: the plan's, 50); 0 fits "
+                             "them as recorded, as the paper does")
+    parser.add_argument("--extend-from", type=float, default=None, metavar="DEG",
+                        help="the smallest turn fitted as +-DEG (in (0, 15]; default: the plan's, 10)")
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
@@ -33,6 +39,19 @@ def run(args: argparse.Namespace) -> int:
         plan = replace(plan, seed=args.seed)
     if args.label_samples is not None:
         plan = replace(plan, label_samples=args.label_samples)
+    if args.extend_saturated is not None:
+        if args.extend_saturated != 0:
+            try:
+                check_extended_target(args.extend_saturated)
+            except ValueError as exc:
+                raise UsageError(f"--extend-saturated: {exc} (0: off)") from None
+        plan = replace(plan, extend_saturated=args.extend_saturated)
+    if args.extend_from is not None:
+        try:
+            check_extend_from(args.extend_from)
+        except ValueError as exc:
+            raise UsageError(f"--extend-from: {exc}") from None
+        plan = replace(plan, extend_from=args.extend_from)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     from app.experiments.reproduce import run_reproduce

@@ -32,11 +32,16 @@ class Plan:
         label_samples: K > 0 records each demonstration with noise-averaged labels (the
             teacher's mean command over K fresh sensings of each step's pose, ``app.demo``) and
             fits every network to them; 0 fits the recorded commands, as the paper does.
-        extend_saturated: fit the labels at the 15-degree limit as +-this (``recna fit
-            --extend-saturated``; 0: as recorded). Over E3 teachers of seeds 1-6 (2 networks each,
-            noise-averaged labels, input scaling 5) the student had 73 collisions / 1586 captures
-            at 35 against 84 / 1316 without (with drift: 158 / 2259 against 176 / 2100); in E1 over
-            five teachers 79 against 81 collisions (docs/reservoir.md, "Saturated targets").
+        extend_saturated / extend_from: fit every label of at least ``extend_from`` degrees (the
+            teacher's hard turns) as +-``extend_saturated`` (``recna fit --extend-saturated DEG
+            --extend-from DEG``; the controller still clips to 15; 0: as recorded). Over E3 teachers
+            of seeds 1-6 (2 networks each, three 30k-step tests per network) the student had 17
+            collisions / 1751 captures at 35 from 10 against 73 / 1586 at 35 from the limit (14.9),
+            with the 1-degree drift 34 / 2107 against 158 / 2259 (the teacher: 5.3 / 176 per 100k);
+            over five E1 teachers (20 networks each) 37 and 23 E1 collisions (two draws of
+            networks) against 79 and 75, where the teachers' own rate gives 43. Extending to 50
+            lowered collisions further (E3 5 / 1651, E1 21 and 20) but cost captures, E2 and
+            smoothness (docs/reservoir.md, "Saturated targets").
         student_drift_deg: the exploration drift (std, degrees) of the second RECNA run in E3
             and E4; the report gives results without and with it (0 skips the second run).
         seed: the root seed every other seed derives from.
@@ -54,6 +59,7 @@ class Plan:
     input_scaling: float = 5.0
     label_samples: int = 16
     extend_saturated: float = 35.0
+    extend_from: float = 10.0
     student_drift_deg: float = 1.0
     seed: int = 2009
 

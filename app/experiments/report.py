@@ -27,8 +27,9 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
                 f"{p['label_samples']} fresh sensings of each demonstration step (the paper fits the commands "
                 "themselves; docs/reservoir.md, \"Noise-averaged labels\"). " if p.get("label_samples") else
                 "Every network is fitted to the teacher's recorded commands, as in the paper. ")
-             + (f"Labels at the 15-degree limit are fitted as +-{p['extend_saturated']:g} (the controller still "
-                "clips to 15; docs/reservoir.md, \"Saturated targets\"). " if p.get("extend_saturated") else "")
+             + (f"Labels of at least {p.get('extend_from', 14.9):g} degrees (the teacher's hard turns) are fitted "
+                f"as +-{p['extend_saturated']:g} (the controller still clips to 15; docs/reservoir.md, "
+                "\"Saturated targets\"). " if p.get("extend_saturated") else "")
              + "INASY uses its default parameters (docs/teacher.md), including a fixed escape "
              "side after a capture. "
              f"Total time {results.get('seconds', '?')} s. A rerun with the same plan gives the same numbers.", ""]

@@ -55,7 +55,9 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     def fit_spec(config: str) -> dict:
         spec = {"config": config, "input_scaling": plan.input_scaling,
                 "labels": "mean" if plan.label_samples else "commanded"}
-        return {**spec, "extend_saturated": plan.extend_saturated} if plan.extend_saturated else spec
+        if not plan.extend_saturated:
+            return spec
+        return {**spec, "extend_saturated": plan.extend_saturated, "extend_from": plan.extend_from}
 
     jobs: dict[str, Future] = {}
     jobs["inasy_e1_long"] = executor.submit(drive_trial, "E1", t1, steps=long_, seed=test_seed, record=True)

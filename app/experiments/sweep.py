@@ -14,6 +14,7 @@ A spec is JSON or TOML::
 Keys of a configuration: ``config`` (a preset), ``size``, ``pools`` (list of [fraction, leak]),
 ``spectral_radius``, ``input_scaling``, ``bias_scaling``, ``form``, ``dtype``, ``ridge``,
 ``washout``, ``state_noise``, ``extend_saturated`` (degrees > 15; ``app.recna.extend_saturated``),
+``extend_from`` (with ``extend_saturated``: the smallest turn extended, in (0, 15]; default 14.9),
 ``labels`` (``"commanded"`` or ``"mean"``: the demo's noise-averaged labels, ``app.demo``).
 """
 
@@ -31,11 +32,11 @@ from typing import Any, Callable
 from app.demo import check_labels
 from app.errors import UsageError
 from app.experiments.trials import fit_and_test, model_config
-from app.recna import check_extended_target
+from app.recna import check_extend_from, check_extended_target
 from worlds.fileio import atomic_write_bytes
 
 CONFIG_KEYS = ("config", "size", "pools", "spectral_radius", "input_scaling", "bias_scaling", "form",
-               "dtype", "ridge", "washout", "state_noise", "extend_saturated", "labels")
+               "dtype", "ridge", "washout", "state_noise", "extend_saturated", "extend_from", "labels")
 SPEC_KEYS = ("demo", "grid", "runs", "networks", "seed", "tests")
 TEST_KEYS = ("world", "steps", "seed", "drift_std")
 
@@ -94,6 +95,10 @@ def validate_spec(spec: Any, source: str = "<spec>") -> dict[str, Any]:
             model_config(cfg)
             if cfg.get("extend_saturated") is not None:
                 check_extended_target(float(cfg["extend_saturated"]))
+            if cfg.get("extend_from") is not None:
+                if cfg.get("extend_saturated") is None:
+                    raise ValueError("extend_from needs extend_saturated")
+                check_extend_from(float(cfg["extend_from"]))
             check_labels(cfg.get("labels", "commanded"))
         except (ValueError, TypeError, KeyError) as exc:
             raise bad(f"configuration {i} {json.dumps(cfg)}", str(exc)) from None

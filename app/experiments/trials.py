@@ -40,7 +40,8 @@ def fit_model(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
 
     demo = load_demo(demo_path)
     esn = ESN(model_config(spec, demo.inputs.shape[1]), seed=seed, index=index)
-    targets = training_targets(demo, labels=spec.get("labels", "commanded"), extend_to=spec.get("extend_saturated"))
+    targets = training_targets(demo, labels=spec.get("labels", "commanded"), extend_to=spec.get("extend_saturated"),
+                               extend_from=spec.get("extend_from"))
     started = time.perf_counter()
     nmse = esn.fit(demo.inputs, targets, washout=int(spec.get("washout", 100)),
                    ridge=float(spec.get("ridge", 1e-6)), state_noise=float(spec.get("state_noise", 1e-6)))

@@ -85,7 +85,8 @@ class FitSpec:
     ridge: float = 1e-6
     washout: int = 100
     seed: int = 0
-    extend_saturated: float = FULL.extend_saturated   # 0: off; else full-limit labels are fitted as +-this
+    extend_saturated: float = FULL.extend_saturated   # 0: off; else hard-turn labels are fitted as +-this
+    extend_from: float = FULL.extend_from             # the smallest turn fitted as +-extend_saturated
     labels: str = "mean" if FULL.label_samples else "commanded"   # "mean": noise-averaged labels (app.demo)
 
     def build(self):
@@ -727,7 +728,13 @@ class LabCore:
             try:
                 check_extended_target(float(spec.extend_saturated))
             except ValueError as exc:
-                raise LabError(f"full turns fitted as: {exc} (0: off)") from None
+                raise LabError(f"hard turns fitted as: {exc} (0: off)") from None
+            from app.recna import check_extend_from
+
+            try:
+                check_extend_from(float(spec.extend_from))
+            except ValueError as exc:
+                raise LabError(f"hard turns from: {exc}") from None
         recs = [self.recordings[r] for r in names]
         try:
             check_labels(spec.labels)
@@ -749,7 +756,8 @@ class LabCore:
 
             extend_to = spec.extend_saturated or None          # 0: off
             esn.fit([(np.asarray(d.inputs, dtype=np.float32),
-                      np.asarray(training_targets(d, labels=spec.labels, extend_to=extend_to), dtype=np.float64))
+                      np.asarray(training_targets(d, labels=spec.labels, extend_to=extend_to,
+                                                  extend_from=float(spec.extend_from)), dtype=np.float64))
                      for d in demos],
                     washout=washout, ridge=float(spec.ridge), progress=job.set_progress)
             job.check()
@@ -764,7 +772,8 @@ class LabCore:
             notes = {"recording": " + ".join(r.name for r in recs), "recordings": [r.name for r in recs],
                      "world": recs[0].world, "preset": spec.preset,
                      "ridge": spec.ridge, "washout": washout, "seed": spec.seed,
-                     "extend_saturated": spec.extend_saturated, "labels": spec.labels,
+                     "extend_saturated": spec.extend_saturated, "extend_from": spec.extend_from,
+                     "labels": spec.labels,
                      "training_nmse": esn.training_nmse}
             self.store.save_model(esn, model_name, notes)
             entry = self._model_entry(model_name, esn, notes)

@@ -450,10 +450,13 @@ class Dashboard:
                                            step=0.1, hint="x the paper's +-0.2 input weights (as recna reproduce)")
             self._ridge = gui.add_number("Ridge", initial_value=fit.ridge, min=0.0, max=1e3, step=1e-7)
             self._fit_seed = gui.add_number("Seed", initial_value=fit.seed, min=0, max=2**31 - 1, step=1)
-            self._extend = gui.add_number("Full turns fitted as", initial_value=fit.extend_saturated, min=0.0,
-                                          max=90.0, step=1.0,
-                                          hint="0: as recorded; > 15: the teacher's turns at the 15-degree "
-                                               "limit are fitted as +-this (recna fit --extend-saturated)")
+            self._extend = gui.add_number("Hard turns fitted as", initial_value=fit.extend_saturated, min=0.0,
+                                          max=180.0, step=1.0,
+                                          hint="0: as recorded; > 15: the teacher's turns of at least 'Hard turns "
+                                               "from' degrees are fitted as +-this (recna fit --extend-saturated)")
+            self._extend_from = gui.add_number("Hard turns from", initial_value=fit.extend_from, min=0.1, max=15.0,
+                                               step=0.1, hint="the smallest turn fitted as 'Hard turns fitted as' "
+                                                              "(recna fit --extend-from; 14.9: only the full turns)")
             self._fit_to = gui.add_dropdown("Fit to", list(FIT_TO),
                                             initial_value=next(k for k, v in FIT_TO.items() if v == fit.labels),
                                             hint="the teacher's commands, or their noise-averaged means "
@@ -534,7 +537,8 @@ class Dashboard:
         preset = self._preset.value
         spec = FitSpec(preset=preset, size=int(self._size.value), spectral_radius=float(self._radius.value),
                        input_scaling=float(self._scaling.value), ridge=float(self._ridge.value), seed=int(self._fit_seed.value),
-                       extend_saturated=float(self._extend.value), labels=FIT_TO[self._fit_to.value],
+                       extend_saturated=float(self._extend.value), extend_from=float(self._extend_from.value),
+                       labels=FIT_TO[self._fit_to.value],
                        pools=parse_pools(self._pools.value) if preset == "custom" else ((1.0, 1.0),))
         self.core.fit(recordings, spec)
         self._fit_md.content = f"fitting {preset} on {' + '.join(recordings)} ..."

@@ -3,7 +3,9 @@
 One network is fitted as ``recna reproduce`` fits RECNA1 (or with ``--setting``) on a
 demonstration and driven in ``--world`` (E1 by default). At every step a frozen copy of the teacher shadows it
 (``app.compare.TeacherShadow``, with its own short-term state and the events of the step before)
-and gives its mean command over ``--samples`` fresh sensings of the pose (``MeanCommand``). Two
+and gives its mean command over ``--samples`` fresh sensings of the pose (``MeanCommand``); a
+fresh copy, reset at every step, gives the command of a teacher with no episode under way (where
+its side is a coin toss, this flips while the shadow keeps one side). Two
 twins of the network, stepped on the same path, separate the student's systematic answer from its
 sensor noise: one fed noise-free sensings, and the mean of ``--twins`` fed fresh noisy ones.
 Prints the last ``--window`` steps before each collision, and over the steps near a wall the
@@ -67,11 +69,12 @@ def main(argv=None) -> None:
     teacher = load_controller(args.teacher, rng=np.random.default_rng(args.seed + 1))
     shadow = TeacherShadow(teacher, args.steps, mean=MeanCommand(teacher, sim, args.samples,
                                                                  np.random.default_rng(args.seed + 2)))
+    fresh = load_controller(args.teacher, rng=np.random.default_rng(args.seed + 4))
     twins = [load_controller(model, rng=np.random.default_rng(0)) for _ in range(args.twins + 1)]
     for twin in twins:
         twin.reset()
     sense_rng = np.random.default_rng(args.seed + 3)
-    rows = np.empty((args.steps, 7))
+    rows = np.empty((args.steps, 8))
     previous = [NO_EVENTS]
 
     def watch(t, state, observation, turn, events, new_state) -> None:
@@ -79,7 +82,9 @@ def main(argv=None) -> None:
         clean_observation = noise_free.sense(state, sense_rng)
         clean = twins[0].act(clean_observation, previous[0])
         resensed = np.mean([twin.act(sim.sense(state, sense_rng), previous[0]) for twin in twins[1:]])
-        rows[t] = (state.x, state.y, state.heading, turn, clean, resensed, clean_observation.distance.min())
+        fresh.reset()
+        rows[t] = (state.x, state.y, state.heading, turn, clean, resensed, clean_observation.distance.min(),
+                   fresh.act(observation, previous[0]))
         previous[0] = events
 
     result = run_episode(sim, student, args.steps, sim_rng, watchers=(watch,))
@@ -88,12 +93,12 @@ def main(argv=None) -> None:
     print(f"network {args.index}, {args.world} test seed {args.seed}: {result.collisions} collisions at {result.collision_steps}")
     for step in result.collision_steps:
         print(f"--- collision at step {step}")
-        print("  step     x     y  heading  student  teacher mean  noise-free twin  re-sensed twins  "
-              "nearest wall (noise-free, fraction of range)")
+        print("  step     x     y  heading  student  teacher mean  fresh teacher  noise-free twin  "
+              "re-sensed twins  nearest wall (noise-free, fraction of range)")
         for t in range(max(0, step - args.window), step + 1):
-            x, y, heading, turn, clean, resensed, nearest = rows[t]
-            print(f"{t:6d} {x:5.0f} {y:5.0f} {heading:8.0f} {turn:8.1f} {means[t]:13.1f} {clean:16.1f} {resensed:16.1f}"
-                  f"  {nearest:.2f}")
+            x, y, heading, turn, clean, resensed, nearest, fresh_turn = rows[t]
+            print(f"{t:6d} {x:5.0f} {y:5.0f} {heading:8.0f} {turn:8.1f} {means[t]:13.1f} {fresh_turn:14.1f} "
+                  f"{clean:16.1f} {resensed:16.1f}  {nearest:.2f}")
     near = rows[:, 6] < 0.3        # a wall within 0.3 of the range on some ray (noise-free)
     if near.sum() > 2:
         slope = {name: float(np.polyfit(means[near], rows[near, col], 1)[0])

@@ -149,6 +149,8 @@ def test_eval_compares_with_the_teachers_mean_command(teacher_file, tmp_path, ca
     (["record", "--world", "E1", "--teacher", "reflex", "--steps", "10", "--seed", "1", "--out", "x.npz",
       "--label-samples", "-2"], "--label-samples"),
     (["reproduce", "--out", "r", "--label-samples", "-1"], "--label-samples"),
+    (["reproduce", "--out", "r", "--extend-saturated", "12"], "--extend-saturated: the extended target must exceed"),
+    (["reproduce", "--out", "r", "--extend-from", "20"], "--extend-from: the turn extended from must be in"),
     (["eval", "--world", "E1", "--controller", "reflex", "--steps", "10", "--seed", "1", "--label-samples", "3"],
      "--label-samples needs --compare-teacher"),
 ])

@@ -67,6 +67,10 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
     samples = results["plan"]["label_samples"]
     assert samples > 0 and load_demo(out / "demo_E1.npz").meta["label_samples"] == samples
     assert f"mean command over {samples} fresh sensings" in report
+    # and the teacher's hard turns (labels of at least extend_from degrees) are fitted past the limit
+    plan = results["plan"]
+    assert plan["extend_saturated"] > 15 and 0 < plan["extend_from"] < 15
+    assert f"Labels of at least {plan['extend_from']:g} degrees (the teacher's hard turns)" in report
 
 
 def test_trials_are_deterministic_by_seed(reflex_demo):

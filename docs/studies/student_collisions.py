@@ -1,19 +1,18 @@
 """Student collisions: what the teacher would do on the student's own path, up to each collision.
 
 One network is fitted as ``recna reproduce`` fits RECNA1 (or with ``--setting``) on a
-demonstration and driven in ``--world`` (E1 by default). At every step a frozen copy of the teacher shadows it
-(``app.compare.TeacherShadow``, with its own short-term state and the events of the step before)
-and gives its mean command over ``--samples`` fresh sensings of the pose (``MeanCommand``); a
-fresh copy, reset at every step, gives the command of a teacher with no episode under way (where
-its side is a coin toss, this flips while the shadow keeps one side). Two
-twins of the network, stepped on the same path, separate the student's systematic answer from its
-sensor noise: one fed noise-free sensings, and the mean of ``--twins`` fed fresh noisy ones.
-Prints the last ``--window`` steps before each collision, and over the steps near a wall the
-slope of the student's turn (and of each twin's) against the teacher's mean.
+demonstration and driven in ``--world`` (E1 by default). At every step a frozen copy of the
+teacher shadows it (``app.compare.TeacherShadow``, with its own short-term state and the events
+of the step before) and gives its mean command over ``--samples`` fresh sensings of the pose
+(``MeanCommand``); a fresh copy, reset at every step, gives the command of a teacher with no
+episode under way (where its side is a coin toss, this flips while the shadow keeps one side).
+Two twins of the network, stepped on the same path, separate the student's systematic answer
+from its sensor noise: one fed noise-free sensings, and the mean of ``--twins`` fed fresh noisy
+ones. Prints the last ``--window`` steps before each collision, and over the steps near a wall
+the slope of the student's turn (and of each twin's) against the teacher's mean.
 
-    .venv/bin/recna reproduce --out /tmp/repro
-    .venv/bin/python docs/studies/student_collisions.py --teacher /tmp/repro/teacher_E1.npz \\
-        --demo /tmp/repro/demo_E1.npz --index 4 --seed 2114
+    .venv/bin/python docs/studies/student_collisions.py --teacher docs/reproduce/teacher_E1.npz \\
+        --demo docs/reproduce/demo_E1.npz --index 9 --seed 2119
 
 ``--index`` k with ``--seed`` 2110 + k is network k's 10k-step E1 test in ``recna reproduce``;
 in E3 (``--world E3 --steps 100000``, the E3 teacher and demonstration) every network's test has
@@ -31,7 +30,6 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-REPRODUCE = {"config": "RECNA1", "input_scaling": 5.0, "labels": "mean", "extend_saturated": 35.0}
 
 
 def main(argv=None) -> None:
@@ -54,12 +52,15 @@ def main(argv=None) -> None:
     from app.compare import MeanCommand, TeacherShadow
     from app.controllers import load_controller
     from app.episode import run_episode, run_generators
+    from app.experiments.plan import FULL
     from app.experiments.trials import fit_model
     from sim import NO_EVENTS, Simulator
     from worlds import load_world
 
     model = str(Path(tempfile.mkdtemp()) / "model.npz")
-    fit_model(args.demo, {**REPRODUCE, **json.loads(args.setting)}, seed=args.net_seed, index=args.index,
+    reproduce = {"config": "RECNA1", "input_scaling": FULL.input_scaling, "labels": "mean",
+                 "extend_saturated": FULL.extend_saturated, "extend_from": FULL.extend_from}
+    fit_model(args.demo, {**reproduce, **json.loads(args.setting)}, seed=args.net_seed, index=args.index,
               out_path=model)
     world = load_world(args.world)
     sim = Simulator(world)

@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from app.lab.core import FitSpec
+
 from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, running_lab,
                                sync_playwright, wait_for)
 
@@ -91,6 +93,10 @@ def test_lab_in_a_browser(tmp_path):
             assert all(m.notes["labels"] == "mean" for m in core.models.values())
             page.get_by_text("Noise-averaged labels").first.scroll_into_view_if_needed()
             page.get_by_text("Fit to").first.wait_for(timeout=10000)
+            page.get_by_text("Hard turns from").first.wait_for(timeout=10000)
+            assert all(m.notes["extend_from"] == FitSpec().extend_from for m in core.models.values())
             page.screenshot(path=str(ARTIFACTS / "lab-5-labels.png"))
+            page.get_by_text("Hard turns from").first.scroll_into_view_if_needed()
+            page.screenshot(path=str(ARTIFACTS / "lab-6-hard-turns.png"))
             ctx.close()
     assert lab_threads() == []

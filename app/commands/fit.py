@@ -41,9 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--state-noise", type=float, default=1e-6,
                         help="variance of the training state noise (default 1e-6)")
     parser.add_argument("--extend-saturated", type=float, metavar="DEG",
-                        help="fit the teacher's turns at the 15-degree limit as +-DEG (> 15; the "
-                             "controller still clips to 15): a readout that reaches full turn where "
-                             "the teacher did (docs/reservoir.md, 'Saturated targets'); off by default")
+                        help="fit the teacher's turns at the 15-degree limit (or, with --extend-from, "
+                             "of at least that) as +-DEG (> 15; the controller still clips to 15): a "
+                             "readout that turns fully where the teacher turned hard (docs/reservoir.md, "
+                             "'Saturated targets'); off by default")
     parser.add_argument("--extend-from", type=float, metavar="DEG",
                         help="with --extend-saturated, extend every turn of at least DEG degrees (in "
                              "(0, 15]; default 14.9, the turns at the limit; recna reproduce uses 10)")

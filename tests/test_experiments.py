@@ -61,6 +61,14 @@ def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(results["figures"]) == 5
     assert (out / "teacher_E1.npz").exists() and (out / "demo_E3.npz").exists()
+    # E1 pooled over further teachers, each with its own demonstration and the same tests
+    pooled = results["e1_teachers"]
+    assert len(pooled["teachers"]) == 1 + results["plan"]["e1_more_teachers"]
+    assert pooled["teachers"][0]["RECNA1"] == sum(results["e1_networks"]["RECNA1_networks"]["values"])
+    assert pooled["RECNA1"] == sum(t["RECNA1"] for t in pooled["teachers"]) and 0 <= pooled["p_value_at_1_5"] <= 1
+    assert len({t["seed"] for t in pooled["teachers"]}) == len(pooled["teachers"])
+    assert (out / "e1_teachers" / "teacher_1" / "demo_E1.npz").exists()
+    assert f"## E1 over {len(pooled['teachers'])} teachers" in report
     # the networks are fitted to the demonstrations' noise-averaged labels, and the report says so
     from app.demo import load_demo
 
@@ -171,13 +179,14 @@ def test_reproduce_rerun_gives_the_same_numbers(tmp_path):
     from app.experiments.reproduce import run_reproduce
 
     tiny = Plan(learn_e1_steps=2000, learn_e3_steps=2000, demo_steps=1500, long_test_steps=800,
-                short_test_steps=500, networks=1, teacher_runs=1, e3_networks=2, e4_steps=800, seed=11)
+                short_test_steps=500, networks=1, teacher_runs=1, e3_networks=2, e1_more_teachers=1, e4_steps=800,
+                seed=11)
     with local_pool(2) as pool:
         first = run_reproduce(tmp_path / "a", tiny, pool)
         second = run_reproduce(tmp_path / "b", tiny, pool)
 
     def numbers(results):
-        keep = {k: results[k] for k in ("e1_networks", "table3", "claims", "smoothness")}
+        keep = {k: results[k] for k in ("e1_networks", "e1_teachers", "table3", "claims", "smoothness")}
         keep["table4"] = {k: {m: v for m, v in results["table4"][k].items() if m not in ("seconds", "steps_per_second", "controller")}
                           for k in ("INASY", "RECNA")}
         return json.loads(json.dumps(keep, default=str))

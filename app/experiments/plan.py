@@ -20,6 +20,10 @@ class Plan:
             claims compare their mean with INASY: one deterministic network either settles into
             a loop that passes few targets or does not, so one network's captures are a draw.
             Network 0 is the one plotted and the one tested in E4.
+        e1_more_teachers: further E1 teachers (learning seeds ``seed + 11 + j``), each with its own
+            demonstration and the same E1 tests as the first (``teacher_runs`` INASY runs,
+            ``networks`` RECNA1 networks): the E1 comparison pooled over teachers, reported beside
+            the claims. One teacher that almost never collides makes its own bar nearly 0.
         e4_steps: the E4 run with the reappearing target.
         input_scaling: the factor on every fitted reservoir's input weights (the paper's
             +-0.2 entries times this). The paper calls the input weights "not critical"; here
@@ -55,6 +59,7 @@ class Plan:
     networks: int = 10
     teacher_runs: int = 10
     e3_networks: int = 5
+    e1_more_teachers: int = 4
     e4_steps: int = 30_000
     input_scaling: float = 5.0
     label_samples: int = 16
@@ -69,7 +74,8 @@ class Plan:
 
 FULL = Plan()
 QUICK = Plan(learn_e1_steps=15_000, learn_e3_steps=20_000, demo_steps=8_000, long_test_steps=8_000,
-             short_test_steps=3_000, networks=2, teacher_runs=2, e3_networks=2, e4_steps=8_000)
+             short_test_steps=3_000, networks=2, teacher_runs=2, e3_networks=2, e1_more_teachers=1,
+             e4_steps=8_000)
 
 #: The paper's numbers, shown beside ours in the report.
 PAPER = {

@@ -57,6 +57,7 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
               "| controller | mean (SD) collisions | each | paper |", "|---|---|---|---|",
               f"| RECNA1 networks | {_ms(n['RECNA1_networks'])} | {n['RECNA1_networks']['values']} | 0 for each of 10 |",
               f"| INASY, {p['teacher_runs']} runs | {_ms(n['INASY_runs'])} | {n['INASY_runs']['values']} | - |"]
+    lines += _e1_teachers_section(results.get("e1_teachers"))
     t3 = results["table3"]
     lines += ["", f"## Table 3: trained in E1, tested in E2 ({p['short_test_steps']} steps, {p['networks']} networks)", "",
               "| controller | collisions in E2, mean (SD) | paper | training NMSE in E1 (against the labels fitted), mean (SD) | paper | coverage of E2 |",
@@ -121,6 +122,23 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _e1_teachers_section(t: dict[str, Any] | None) -> list[str]:
+    """E1 pooled over teachers: a table of each teacher's INASY and RECNA1 collisions."""
+    if not t or len(t["teachers"]) < 2:
+        return []
+    n = len(t["teachers"])
+    lines = ["", f"## E1 over {n} teachers (beside the claims)", "",
+             f"INASY learns E1 from scratch with {n} learning seeds (the first is the teacher above); each "
+             f"teacher records its own demonstration, and gets the same tests: {t['runs_per_teacher']} INASY runs "
+             f"and {t['networks_per_teacher']} RECNA1 networks of {t['steps']} steps each.", "",
+             "| learning seed | INASY collisions | RECNA1 collisions |", "|---|---|---|"]
+    lines += [f"| {row['seed']} | {row['INASY']} | {row['RECNA1']} |" for row in t["teachers"]]
+    lines += [f"| all | {t['INASY']} | {t['RECNA1']} |", "",
+              f"If RECNA1's rate were exactly 1.5 x INASY's, a split this uneven or more would happen with "
+              f"probability {t['p_value_at_1_5']:.2g} (one-sided binomial test)."]
+    return lines
+
+
 def excess_p_value(count: int, reference: int, ratio: float) -> float:
     """How surprising ``count`` events are against ``reference`` events (equal exposure) if the
     true rate were exactly ``ratio`` times the reference's.
@@ -151,6 +169,13 @@ def _count_evidence(claim: dict[str, Any] | None) -> str:
             f"{p:.2g} (one-sided binomial test), {verdict}.")
 
 
+def _pooled_e1(t: dict[str, Any] | None) -> str:
+    if not t or len(t["teachers"]) < 2:
+        return ""
+    return (f" Over {len(t['teachers'])} teachers with the same tests (\"E1 over {len(t['teachers'])} teachers\" below) "
+            f"RECNA1 collided {t['RECNA1']} times against INASY's {t['INASY']}.")
+
+
 def explain(results: dict[str, Any]) -> list[str]:
     """Plain statements of what the numbers show where a requirement failed."""
     out = []
@@ -164,7 +189,8 @@ def explain(results: dict[str, Any]) -> list[str]:
                    f"so a ratio to it holds only if RECNA1 never collides; RECNA1 had "
                    f"{sum(n['RECNA1_networks']['values']):.0f} collisions over its {len(n['RECNA1_networks']['values'])} "
                    f"networks and {long_['RECNA1']['collisions']} in the long test. "
-                   + _count_evidence(by_name.get("E1: RECNA1 vs INASY collisions (mean per short test)")))
+                   + _count_evidence(by_name.get("E1: RECNA1 vs INASY collisions (mean per short test)"))
+                   + _pooled_e1(results.get("e1_teachers")))
     t4 = results["table4"]
     if "E3: RECNA captures vs INASY" in failed:
         nets = t4["RECNA_networks"]

@@ -43,10 +43,14 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
                                        demo_steps=plan.demo_steps, seed=seeds[f"learn_{w}"], out_dir=str(out),
                                        label_samples=plan.label_samples)
                     for w in ("E1", "E3")}
+    more_futures = [executor.submit(teach_and_record, "E1", learn_steps=plan.learn_e1_steps, demo_steps=plan.demo_steps,
+                                    seed=seed, out_dir=str(_more_teachers_dir(out, j)), label_samples=plan.label_samples)
+                    for j, seed in enumerate(_more_teacher_seeds(plan))]
     prep = {}
     for w, fut in prep_futures.items():
         prep[w] = fut.result()
         tell(f"INASY learned in {w} and recorded its demonstration")
+    more = [fut.result() for fut in more_futures]
     t1, d1 = prep["E1"]["teacher"], prep["E1"]["demo"]
     t3, d3 = prep["E3"]["teacher"], prep["E3"]["demo"]
     test_seed = seeds["test"]
@@ -74,6 +78,14 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
                               "record": True, "teacher": t1})
             jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, fit_spec(config),
                                                        seed=seeds["nets"], index=k, tests=tests)
+    for j, made in enumerate(more):           # the same E1 tests for every further teacher
+        for k in range(plan.teacher_runs):
+            jobs[f"more{j}_inasy_{k}"] = executor.submit(drive_trial, "E1", made["teacher"], steps=short,
+                                                         seed=test_seed + 1 + k)
+        for k in range(plan.networks):
+            jobs[f"more{j}_net{k}"] = executor.submit(
+                fit_and_test, made["demo"], fit_spec("RECNA1"), seed=seeds["nets"], index=k,
+                tests=[{"label": "E1", "world": "E1", "steps": short, "seed": test_seed + 1 + k}])
     jobs["inasy_e3_long"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed, record=True)
     for k in range(1, plan.e3_networks):       # INASY measured as often as the RECNA networks
         jobs[f"inasy_e3_run{k}"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed + k)
@@ -100,7 +112,7 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
         done[names[fut]] = fut.result()
         tell(f"{names[fut]} done ({len(done)}/{len(jobs)})")
 
-    results, traces = summarise(plan, prep, done)
+    results, traces = summarise(plan, prep, done, more)
     results["seconds"] = round(time.perf_counter() - started, 1)
     atomic_savez(out / "traces.npz", **traces)
     from app.experiments.report import write_report
@@ -108,6 +120,16 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     write_report(out, results, traces)
     atomic_write_bytes(out / "results.json", (json.dumps(results, indent=2, default=_jsonable) + "\n").encode())
     return results
+
+
+def _more_teacher_seeds(plan: Plan) -> list[int]:
+    return [plan.seed + 11 + j for j in range(plan.e1_more_teachers)]
+
+
+def _more_teachers_dir(out: Path, j: int) -> Path:
+    folder = out / "e1_teachers" / f"teacher_{j + 1}"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
 
 
 def _jsonable(obj):
@@ -133,7 +155,8 @@ def _mean_sd(values) -> dict[str, float]:
             "values": arr.tolist()}
 
 
-def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+def summarise(plan: Plan, prep: dict, done: dict, more: list[dict] | None = None
+              ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     traces: dict[str, np.ndarray] = {}
     r: dict[str, Any] = {"plan": plan.to_dict(), "prepare": prep}
 
@@ -154,6 +177,7 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
     inasy_e2 = [done[f"inasy_e2_short_{k}"]["collisions"] for k in range(plan.teacher_runs)]
     recna1_e1 = [_test(done[f"RECNA1_net{k}"], "E1")["collisions"] for k in range(plan.networks)]
     r["e1_networks"] = {"INASY_runs": _mean_sd(inasy_short), "RECNA1_networks": _mean_sd(recna1_e1)}
+    r["e1_teachers"] = _e1_teachers(plan, prep["E1"], inasy_short, recna1_e1, more or [], done)
 
     table3 = {}
     for config in CONFIGS:
@@ -207,6 +231,24 @@ def summarise(plan: Plan, prep: dict, done: dict) -> tuple[dict[str, Any], dict[
         traces["fig5_recna_drift_e3_poses"] = drift_e3["poses"][:plan.short_test_steps]
     r["claims"] = judge(r)
     return r, traces
+
+
+def _e1_teachers(plan: Plan, first: dict, inasy_first: list, recna_first: list, more: list[dict],
+                 done: dict) -> dict[str, Any]:
+    """The E1 comparison (INASY runs against RECNA1 networks, the same tests) for every teacher,
+    and pooled: collisions summed over teachers, with the binomial test at the 1.5 bar."""
+    rows = [{"seed": first["seed"], "INASY": int(sum(inasy_first)), "RECNA1": int(sum(recna_first))}]
+    for j, made in enumerate(more):
+        rows.append({"seed": made["seed"],
+                     "INASY": int(sum(done[f"more{j}_inasy_{k}"]["collisions"] for k in range(plan.teacher_runs))),
+                     "RECNA1": int(sum(_test(done[f"more{j}_net{k}"], "E1")["collisions"]
+                                       for k in range(plan.networks)))})
+    inasy, recna = sum(r["INASY"] for r in rows), sum(r["RECNA1"] for r in rows)
+    # INASY's runs and RECNA1's networks have the same tests only when there are as many of each
+    exposure = plan.networks / plan.teacher_runs
+    return {"teachers": rows, "INASY": inasy, "RECNA1": recna, "runs_per_teacher": plan.teacher_runs,
+            "networks_per_teacher": plan.networks, "steps": plan.short_test_steps,
+            "p_value_at_1_5": excess_p_value(recna, inasy, 1.5 * exposure)}
 
 
 def judge(r: dict[str, Any]) -> list[dict[str, Any]]:

@@ -1,8 +1,9 @@
 """``recna reproduce``: every experiment of the paper's section 4, from scratch.
 
-Stage 1 (two trials in parallel): INASY learns in E1 and in E3; each frozen teacher records a
-demonstration. Stage 2 (all trials in parallel): the tests of section 4.2 (E1, E2) and 4.3
-(E3, E4) for INASY and RECNA networks fitted on those demonstrations. Then the tables, the
+Stage 1 (in parallel): INASY learns in E1 and in E3, and ``Plan.e1_more_teachers`` more times in
+E1; each frozen teacher records a demonstration. Stage 2 (all trials in parallel): the tests of
+section 4.2 (E1, E2) and 4.3 (E3, E4) for INASY and RECNA networks fitted on those
+demonstrations, and the E1 tests for every further teacher. Then the tables, the
 figures and the report are written. Every seed derives from ``Plan.seed``.
 """
 

@@ -12,6 +12,7 @@ import numpy as np
 from app.demo import LABELS, DemoFileError, load_demo
 from app.recna import AT_LIMIT, check_extend_from, check_extended_target, training_targets
 from app.errors import UsageError
+from app.experiments.plan import FULL
 from app.output import emit, progress as progress_bar
 from reservoir import ESN, PRESETS, ESNConfig, ReservoirFileError, format_pools, parse_pools
 
@@ -33,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pools", help='override the pools, "fraction:leak,...", e.g. "0.5:0.1,0.5:1"')
     parser.add_argument("--spectral-radius", type=float, help="override the spectral radius (0.9)")
     parser.add_argument("--input-scaling", type=float,
-                        help="multiply the paper's +-0.2 input weights by this (default 1; recna reproduce uses 5)")
+                        help=f"multiply the paper's +-0.2 input weights by this (default 1; recna reproduce uses "
+                             f"{FULL.input_scaling:g})")
     parser.add_argument("--form", choices=("paper", "common"), help="state update form (default paper)")
     parser.add_argument("--dtype", choices=("float32", "float64"), help="simulation dtype (default float32)")
     parser.add_argument("--ridge", type=float, default=1e-6, help="per-sample ridge (default 1e-6)")
@@ -47,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "'Saturated targets'); off by default")
     parser.add_argument("--extend-from", type=float, metavar="DEG",
                         help="with --extend-saturated, extend every turn of at least DEG degrees (in "
-                             "(0, 15]; default 14.9, the turns at the limit; recna reproduce uses 10)")
+                             f"(0, 15]; default {AT_LIMIT:g}, the turns at the limit; recna reproduce uses "
+                             f"{FULL.extend_from:g})")
     parser.add_argument("--labels", choices=LABELS, default="commanded",
                         help="fit the teacher's commands (default) or their noise-averaged means "
                              "(a demo recorded with --label-samples)")

@@ -19,16 +19,17 @@ HELP = "Run the paper's section-4 experiments from scratch; write report.md, res
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="folder for report.md, results.json, figures, files")
-    parser.add_argument("--quick", action="store_true", help="fewer steps and networks, the same pipeline (about 30 s)")
+    parser.add_argument("--quick", action="store_true", help="fewer steps and networks, the same pipeline (about 5 s)")
     parser.add_argument("--seed", type=int, default=None, help="root seed (default: the plan's, 2009)")
     parser.add_argument("--label-samples", type=non_negative_int, default=None, metavar="K",
-                        help="noise-averaged labels over K sensings a step (default: the plan's, 16); "
-                             "0 fits the teacher's recorded commands, as the paper does")
+                        help=f"noise-averaged labels over K sensings a step (default: the plan's, "
+                             f"{FULL.label_samples}); 0 fits the teacher's recorded commands, as the paper does")
     parser.add_argument("--extend-saturated", type=float, default=None, metavar="DEG",
-                        help="fit the teacher's hard turns as +-DEG (> 15; default: the plan's, 50); 0 fits "
-                             "them as recorded, as the paper does")
+                        help=f"fit the teacher's hard turns as +-DEG (> 15; default: the plan's, "
+                             f"{FULL.extend_saturated:g}); 0 fits them as recorded, as the paper does")
     parser.add_argument("--extend-from", type=float, default=None, metavar="DEG",
-                        help="the smallest turn fitted as +-DEG (in (0, 15]; default: the plan's, 10)")
+                        help=f"the smallest turn fitted as +-DEG (in (0, 15]; default: the plan's, "
+                             f"{FULL.extend_from:g})")
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 

@@ -723,14 +723,12 @@ class LabCore:
             raise LabError("this lab has no data folder")
         spec.build  # noqa: B018 - validated inside the job (building can take a moment)
         if spec.extend_saturated:
-            from app.recna import check_extended_target
+            from app.recna import check_extend_from, check_extended_target
 
             try:
                 check_extended_target(float(spec.extend_saturated))
             except ValueError as exc:
                 raise LabError(f"hard turns fitted as: {exc} (0: off)") from None
-            from app.recna import check_extend_from
-
             try:
                 check_extend_from(float(spec.extend_from))
             except ValueError as exc:

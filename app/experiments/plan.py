@@ -18,8 +18,9 @@ class Plan:
         teacher_runs: INASY runs of ``short_test_steps`` in E1 for the parity claim.
         e3_networks: random RECNA1 networks tested for ``long_test_steps`` in E3 (Table 4). The E3
             claims compare their mean with INASY: one deterministic network either settles into
-            a loop that passes few targets or does not, so one network's captures are a draw.
-            Network 0 is the one plotted and the one tested in E4.
+            a loop that passes few targets or does not, so one network's captures are a draw
+            (7-310 within one root seed, README "Under other root seeds"); INASY gets as many
+            runs. Network 0 is the one plotted and the one tested in E4.
         e1_more_teachers: further E1 teachers (learning seeds ``seed + 11 + j``), each with its own
             demonstration and the same E1 tests as the first (``teacher_runs`` INASY runs,
             ``networks`` RECNA1 networks): the E1 comparison pooled over teachers, reported beside
@@ -58,7 +59,7 @@ class Plan:
     short_test_steps: int = 10_000
     networks: int = 10
     teacher_runs: int = 10
-    e3_networks: int = 5
+    e3_networks: int = 10
     e1_more_teachers: int = 4
     e4_steps: int = 30_000
     input_scaling: float = 5.0

@@ -194,6 +194,34 @@ def test_reproduce_rerun_gives_the_same_numbers(tmp_path):
     assert numbers(first) == numbers(second)
 
 
+def test_reproduce_seeds_runs_each_root_seed_and_tabulates_the_claims(tmp_path, capsys):
+    out = tmp_path / "seeds"
+    assert main(["reproduce", "--quick", "--seeds", "7,8", "--out", str(out), "--workers", "2", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert set(summary["seeds"]) == {"7", "8"}
+    table = json.loads((out / "seeds.json").read_text())
+    for seed in ("7", "8"):
+        results = json.loads((out / f"seed_{seed}" / "results.json").read_text())
+        assert results["plan"]["seed"] == int(seed)            # each run is recna reproduce --seed S
+        assert table[seed] == results["claims"] == summary["seeds"][seed]["claims"]
+    report = (out / "seeds.md").read_text()
+    assert "| claim | seed 7 | seed 8 | held |" in report
+    for claim in table["7"]:
+        row = next(line for line in report.splitlines() if line.startswith(f"| {claim['claim']} |"))
+        held = sum(c["required_held"] for s in ("7", "8") for c in table[s] if c["claim"] == claim["claim"])
+        assert row.endswith(f"| {held}/2 |")
+
+
+def test_claims_table_marks_a_claim_a_seed_did_not_have():
+    from app.experiments.seeds import claims_table
+
+    table = claims_table({1: [{"claim": "A", "required_held": True}, {"claim": "B", "required_held": False}],
+                          2: [{"claim": "A", "required_held": False}]})
+    assert "| A | yes | **no** | 1/2 |" in table
+    assert "| B | **no** | - | 0/1 |" in table
+    assert table.splitlines()[-1] == "| all claims | 1/2 | 0/1 | |"
+
+
 def test_collisions_after_captures_counts_only_the_window():
     from app.compare import collisions_after_captures
 

@@ -35,20 +35,3 @@ def test_corner_diagnosis_runs(tmp_path, capsys):
                             "--steps", "300", "--samples", "2", "--twins", "1"])
     assert "E1 test seed 2110:" in capsys.readouterr().out
 
-
-def test_reproduce_seeds_tabulates_each_seed(tmp_path, capsys):
-    """Two root seeds of the quick plan: one column each, and every claim's row counts both."""
-    study = load("reproduce_seeds")
-    study.main(["--seeds", "7,8", "--quick", "--out", str(tmp_path / "runs"), "--workers", "2",
-                "--json", str(tmp_path / "claims.json")])
-    out = capsys.readouterr().out
-    assert "| claim | seed 7 | seed 8 | held |" in out
-    import json
-
-    claims = json.loads((tmp_path / "claims.json").read_text())
-    assert set(claims) == {"7", "8"}
-    for name in (c["claim"] for c in claims["7"]):
-        row = next(line for line in out.splitlines() if line.startswith(f"| {name} |"))
-        held = sum(c["required_held"] for s in ("7", "8") for c in claims[s] if c["claim"] == name)
-        assert row.endswith(f"| {held}/2 |")
-    assert (tmp_path / "runs" / "seed_8" / "report.md").exists()

@@ -6,11 +6,12 @@ import argparse
 import sys
 from dataclasses import replace
 
-from app.commands.teach import non_negative_int
+from app.commands.teach import non_negative_int, seed_int
 from app.errors import UsageError
 from app.experiments.executors import local_pool
 from app.experiments.plan import FULL, QUICK
 from app.output import emit
+from app.experiments.seeds import parse_seeds
 from app.recna import check_extend_from, check_extended_target
 
 NAME = "reproduce"
@@ -20,7 +21,10 @@ HELP = "Run the paper's section-4 experiments from scratch; write report.md, res
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="folder for report.md, results.json, figures, files")
     parser.add_argument("--quick", action="store_true", help="fewer steps and networks, the same pipeline (about 5 s)")
-    parser.add_argument("--seed", type=int, default=None, help="root seed (default: the plan's, 2009)")
+    parser.add_argument("--seed", type=seed_int, default=None, help=f"root seed (default: the plan's, {FULL.seed})")
+    parser.add_argument("--seeds", default=None, metavar="S1,S2,...",
+                        help="run everything once per root seed, into DIR/seed_S, and tabulate which claims "
+                             "held under each in DIR/seeds.md (and seeds.json)")
     parser.add_argument("--label-samples", type=non_negative_int, default=None, metavar="K",
                         help=f"noise-averaged labels over K sensings a step (default: the plan's, "
                              f"{FULL.label_samples}); 0 fits the teacher's recorded commands, as the paper does")
@@ -36,6 +40,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     plan = QUICK if args.quick else FULL
+    seeds = None
+    if args.seeds is not None:
+        if args.seed is not None:
+            raise UsageError("give --seed or --seeds, not both")
+        try:
+            seeds = parse_seeds(args.seeds)
+        except ValueError as exc:
+            raise UsageError(f"--seeds: {exc}") from None
     if args.seed is not None:
         plan = replace(plan, seed=args.seed)
     if args.label_samples is not None:
@@ -57,6 +69,9 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     from app.experiments.reproduce import run_reproduce
 
+    if seeds is not None:
+        return _run_seeds(args, plan, seeds)
+
     def tell(message: str) -> None:
         if sys.stderr.isatty() and not args.json:
             print(f"  {message}", file=sys.stderr)
@@ -69,5 +84,26 @@ def run(args: argparse.Namespace) -> int:
     for c in results["claims"]:
         lines.append(f"  [{'ok' if c['required_held'] else 'NO'}] {c['claim']}: {c['measured']} (required {c['required']})")
     summary = {"out": args.out, "seconds": results["seconds"], "claims": results["claims"], "quick": args.quick}
+    emit(summary, "\n".join(lines), as_json=args.json)
+    return 0
+
+
+def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
+    from app.experiments.seeds import run_seeds
+
+    def tell(message: str) -> None:
+        if sys.stderr.isatty() and not args.json:
+            print(f"  {message}", file=sys.stderr)
+
+    with local_pool(args.workers) as pool:
+        by_seed = run_seeds(args.out, plan, seeds, pool, progress=tell)
+    lines = [f"wrote {args.out}/seed_S for root seeds {', '.join(map(str, seeds))}, and {args.out}/seeds.md"]
+    for seed, run in by_seed.items():
+        held = sum(c["required_held"] for c in run["claims"])
+        failed = [c["claim"] for c in run["claims"] if not c["required_held"]]
+        lines.append(f"  seed {seed}: {held}/{len(run['claims'])} claims meeting the requirement in {run['seconds']} s"
+                     + (f"; not: {'; '.join(failed)}" if failed else ""))
+    summary = {"out": args.out, "quick": args.quick,
+               "seeds": {str(s): run for s, run in by_seed.items()}}
     emit(summary, "\n".join(lines), as_json=args.json)
     return 0

@@ -34,7 +34,7 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
              "side after a capture. "
              f"Total time {results.get('seconds', '?')} s. A rerun with the same plan gives the same numbers; "
              "another root seed is another draw of teachers, networks and tests "
-             "(docs/studies/reproduce_seeds.py reruns the whole run under several and tabulates the claims).", ""]
+             "(`recna reproduce --seeds S1,S2,...` reruns the whole run under several and tabulates the claims).", ""]
     lines += ["## Claims", "", "| claim | measured | required | held | goal | held |", "|---|---|---|---|---|---|"]
     for c in results["claims"]:
         lines.append(f"| {c['claim']} | {c['measured']} | {c['required']} | {'yes' if c['required_held'] else '**no**'} "

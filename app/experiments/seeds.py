@@ -1,0 +1,82 @@
+"""``recna reproduce --seeds``: the whole run under several root seeds, and which claims held.
+
+One root seed is one draw of teachers, demonstrations, networks and tests. Each seed's run goes
+to ``DIR/seed_S`` (its own ``report.md``, ``results.json`` and figures); ``DIR/seeds.md`` has a
+row per claim and a column per seed (did the requirement hold), ``DIR/seeds.json`` every seed's
+claims.
+"""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import Executor
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from app.experiments.plan import Plan
+from app.experiments.reproduce import run_reproduce
+from worlds.fileio import atomic_write_bytes
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"2009,1,2"`` -> ``[2009, 1, 2]``: non-negative integers, each once. Raises ValueError."""
+    seeds = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part.isdigit():
+            raise ValueError(f"expected comma-separated non-negative integers, got {part!r} in {text!r}")
+        seeds.append(int(part))
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"each seed once, got {text!r}")
+    return seeds
+
+
+def run_seeds(out_dir: str | Path, plan: Plan, seeds: Sequence[int], executor: Executor, *,
+              progress: Callable[[str], None] | None = None) -> dict[int, dict[str, Any]]:
+    """``run_reproduce`` once per root seed (``plan`` with that seed) into ``out_dir/seed_S``;
+    writes the claims table. Returns ``{seed: {"claims": [...], "seconds": s}}``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tell = progress or (lambda _msg: None)
+    by_seed: dict[int, dict[str, Any]] = {}
+    for seed in seeds:
+        results = run_reproduce(out / f"seed_{seed}", replace(plan, seed=seed), executor,
+                                progress=lambda msg, s=seed: tell(f"seed {s}: {msg}"))
+        by_seed[seed] = {"claims": results["claims"], "seconds": results["seconds"]}
+    claims = {seed: run["claims"] for seed, run in by_seed.items()}
+    atomic_write_bytes(out / "seeds.md", (seeds_report(claims, plan) + "\n").encode())
+    atomic_write_bytes(out / "seeds.json", (json.dumps({str(s): c for s, c in claims.items()}, indent=2) + "\n").encode())
+    return by_seed
+
+
+def seeds_report(by_seed: dict[int, list[dict]], plan: Plan) -> str:
+    """``seeds.md``: what was run, then :func:`claims_table`."""
+    seeds = ", ".join(str(s) for s in by_seed)
+    return "\n".join([
+        "# RECNA: the section-4 claims under several root seeds", "",
+        f"Root seeds {seeds}; each run as `recna reproduce --seed S` with this plan otherwise "
+        f"({plan.networks} networks per configuration, {plan.e3_networks} in E3, tests of "
+        f"{plan.short_test_steps} and {plan.long_test_steps} steps). Each seed's own report is in "
+        "`seed_S/report.md`. A cell says whether the claim's requirement held under that seed.", "",
+        claims_table(by_seed)])
+
+
+def claims_table(by_seed: dict[int, list[dict]]) -> str:
+    """A markdown table: a row per claim (in the first seed's order, then any new ones), a
+    column per seed (``yes``, ``**no**``, or ``-`` when that seed's run has no such claim), and
+    how many seeds held it; the last row, how many claims held under each seed."""
+    seeds = list(by_seed)
+    names: list[str] = []
+    for claims in by_seed.values():
+        names += [c["claim"] for c in claims if c["claim"] not in names]
+    held = {s: {c["claim"]: bool(c["required_held"]) for c in claims} for s, claims in by_seed.items()}
+    lines = ["| claim | " + " | ".join(f"seed {s}" for s in seeds) + " | held |",
+             "|---|" + "---|" * len(seeds) + "---|"]
+    for name in names:
+        marks = [held[s].get(name) for s in seeds]
+        cells = ["-" if m is None else ("yes" if m else "**no**") for m in marks]
+        present = sum(m is not None for m in marks)
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {sum(bool(m) for m in marks)}/{present} |")
+    lines.append("| all claims | " + " | ".join(f"{sum(held[s].values())}/{len(held[s])}" for s in seeds) + " | |")
+    return "\n".join(lines)

@@ -199,6 +199,7 @@ def test_reproduce_seeds_runs_each_root_seed_and_tabulates_the_claims(tmp_path, 
     assert main(["reproduce", "--quick", "--seeds", "7,8", "--out", str(out), "--workers", "2", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(summary["seeds"]) == {"7", "8"}
+    assert {row["claim"] for row in summary["pooled"]} == {c["claim"] for c in summary["seeds"]["7"]["claims"] if "counts" in c}
     table = json.loads((out / "seeds.json").read_text())
     for seed in ("7", "8"):
         results = json.loads((out / f"seed_{seed}" / "results.json").read_text())
@@ -206,6 +207,7 @@ def test_reproduce_seeds_runs_each_root_seed_and_tabulates_the_claims(tmp_path, 
         assert table[seed] == results["claims"] == summary["seeds"][seed]["claims"]
     report = (out / "seeds.md").read_text()
     assert "| claim | seed 7 | seed 8 | held |" in report
+    assert "## Collision claims pooled over the seeds" in report
     for claim in table["7"]:
         row = next(line for line in report.splitlines() if line.startswith(f"| {claim['claim']} |"))
         held = sum(c["required_held"] for s in ("7", "8") for c in table[s] if c["claim"] == claim["claim"])
@@ -220,6 +222,20 @@ def test_claims_table_marks_a_claim_a_seed_did_not_have():
     assert "| A | yes | **no** | 1/2 |" in table
     assert "| B | **no** | - | 0/1 |" in table
     assert table.splitlines()[-1] == "| all claims | 1/2 | 0/1 | |"
+
+
+def test_pooled_counts_sum_the_seeds_and_hold_the_sum_to_the_bar():
+    from app.experiments.seeds import pooled_counts
+
+    def claim(recna, inasy):
+        return {"claim": "E1", "required_held": recna <= 1.5 * inasy,
+                "counts": {"RECNA": recna, "INASY": inasy, "bar_ratio": 1.5, "exposure": 1.0}}
+
+    (row,) = pooled_counts({1: [claim(4, 0), {"claim": "E2", "required_held": True}], 2: [claim(0, 5)], 3: [claim(2, 1)]})
+    assert (row["seeds"], row["RECNA"], row["INASY"], row["bar"]) == (3, 6, 6, 1.5)
+    assert row["held"] and row["p_value_at_bar"] > 0.5        # one seed failing alone, not the sum
+    (row,) = pooled_counts({1: [claim(9, 2)], 2: [claim(7, 1)]})
+    assert not row["held"] and row["p_value_at_bar"] < 0.05
 
 
 def test_collisions_after_captures_counts_only_the_window():

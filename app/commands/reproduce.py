@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
-    from app.experiments.seeds import run_seeds
+    from app.experiments.seeds import pooled_counts, run_seeds
 
     def tell(message: str) -> None:
         if sys.stderr.isatty() and not args.json:
@@ -103,7 +103,13 @@ def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
         failed = [c["claim"] for c in run["claims"] if not c["required_held"]]
         lines.append(f"  seed {seed}: {held}/{len(run['claims'])} claims meeting the requirement in {run['seconds']} s"
                      + (f"; not: {'; '.join(failed)}" if failed else ""))
-    summary = {"out": args.out, "quick": args.quick,
+    pooled = pooled_counts({seed: run["claims"] for seed, run in by_seed.items()})
+    if pooled:
+        lines.append("collision claims pooled over the seeds:")
+    for row in pooled:
+        lines.append(f"  [{'ok' if row['held'] else 'NO'}] {row['claim']}: RECNA {row['RECNA']} vs INASY {row['INASY']} "
+                     f"(required RECNA <= {row['bar']:g} x INASY; p at the bar {row['p_value_at_bar']:.2g})")
+    summary = {"out": args.out, "quick": args.quick, "pooled": pooled,
                "seeds": {str(s): run for s, run in by_seed.items()}}
     emit(summary, "\n".join(lines), as_json=args.json)
     return 0

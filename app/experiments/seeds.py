@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from app.experiments.plan import Plan
+from app.experiments.report import excess_p_value
 from app.experiments.reproduce import run_reproduce
 from worlds.fileio import atomic_write_bytes
 
@@ -59,7 +60,13 @@ def seeds_report(by_seed: dict[int, list[dict]], plan: Plan) -> str:
         f"({plan.networks} networks per configuration, {plan.e3_networks} in E3, tests of "
         f"{plan.short_test_steps} and {plan.long_test_steps} steps). Each seed's own report is in "
         "`seed_S/report.md`. A cell says whether the claim's requirement held under that seed.", "",
-        claims_table(by_seed)])
+        claims_table(by_seed), "",
+        "## Collision claims pooled over the seeds", "",
+        "Each seed has its own teachers (learning seeds root + 1 in E1, root + 3 in E3), networks and tests. Summed over "
+        "the seeds, RECNA's and INASY's collisions in the same tests are held to the claim's bar; p is the "
+        "one-sided binomial test of the report (how likely a split this uneven or more is if RECNA's rate "
+        "sat exactly at the bar).", "",
+        pooled_counts_table(by_seed)])
 
 
 def claims_table(by_seed: dict[int, list[dict]]) -> str:
@@ -79,4 +86,34 @@ def claims_table(by_seed: dict[int, list[dict]]) -> str:
         present = sum(m is not None for m in marks)
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {sum(bool(m) for m in marks)}/{present} |")
     lines.append("| all claims | " + " | ".join(f"{sum(held[s].values())}/{len(held[s])}" for s in seeds) + " | |")
+    return "\n".join(lines)
+
+
+def pooled_counts(by_seed: dict[int, list[dict]]) -> list[dict[str, Any]]:
+    """For every claim judged on collision counts (``counts`` in ``judge``): RECNA's and INASY's
+    events summed over the seeds, the bar ``ratio * exposure`` (the same under every seed of one
+    plan), whether the summed counts meet it, and the binomial p at the bar."""
+    pooled: dict[str, dict[str, Any]] = {}
+    for claims in by_seed.values():
+        for c in claims:
+            if "counts" not in c:
+                continue
+            row = pooled.setdefault(c["claim"], {"claim": c["claim"], "RECNA": 0, "INASY": 0, "seeds": 0,
+                                                 "bar": c["counts"]["bar_ratio"] * c["counts"]["exposure"]})
+            row["RECNA"] += c["counts"]["RECNA"]
+            row["INASY"] += c["counts"]["INASY"]
+            row["seeds"] += 1
+    for row in pooled.values():
+        row["held"] = row["RECNA"] <= row["bar"] * row["INASY"]
+        row["p_value_at_bar"] = excess_p_value(row["RECNA"], row["INASY"], row["bar"])
+    return list(pooled.values())
+
+
+def pooled_counts_table(by_seed: dict[int, list[dict]]) -> str:
+    """:func:`pooled_counts` as a markdown table."""
+    lines = ["| claim | seeds | RECNA collisions | INASY collisions | bar | held | p at the bar |",
+             "|---|---|---|---|---|---|---|"]
+    for row in pooled_counts(by_seed):
+        lines.append(f"| {row['claim']} | {row['seeds']} | {row['RECNA']} | {row['INASY']} | {row['bar']:g} x INASY "
+                     f"| {'yes' if row['held'] else '**no**'} | {row['p_value_at_bar']:.2g} |")
     return "\n".join(lines)

@@ -150,6 +150,8 @@ def test_eval_compares_with_the_teachers_mean_command(teacher_file, tmp_path, ca
       "--label-samples", "-2"], "--label-samples"),
     (["reproduce", "--out", "r", "--label-samples", "-1"], "--label-samples"),
     (["reproduce", "--out", "r", "--seed", "-1"], "--seed"),
+    (["reproduce", "--out", "r", "--ridge", "-0.1"], "--ridge must be a non-negative number"),
+    (["reproduce", "--out", "r", "--ridge", "nan"], "--ridge must be a non-negative number"),
     (["reproduce", "--out", "r", "--seeds", "1,x"], "--seeds: expected comma-separated non-negative integers"),
     (["reproduce", "--out", "r", "--seeds", "3,3"], "--seeds: each seed once"),
     (["reproduce", "--out", "r", "--seeds", "1,2", "--seed", "4"], "give --seed or --seeds, not both"),

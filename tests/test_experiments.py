@@ -238,6 +238,25 @@ def test_pooled_counts_sum_the_seeds_and_hold_the_sum_to_the_bar():
     assert not row["held"] and row["p_value_at_bar"] < 0.05
 
 
+def test_reproduce_fits_every_readout_with_the_plans_ridge(tmp_path):
+    from dataclasses import replace
+
+    from app.experiments.executors import local_pool
+    from app.experiments.plan import Plan
+    from app.experiments.reproduce import run_reproduce
+
+    tiny = Plan(learn_e1_steps=1000, learn_e3_steps=1000, demo_steps=1200, long_test_steps=300,
+                short_test_steps=300, networks=1, teacher_runs=1, e3_networks=1, e1_more_teachers=0, e4_steps=300,
+                student_drift_deg=0.0, seed=5)
+    with local_pool(2) as pool:
+        light = run_reproduce(tmp_path / "light", tiny, pool)
+        heavy = run_reproduce(tmp_path / "heavy", replace(tiny, ridge=10.0), pool)
+    assert heavy["plan"]["ridge"] == 10.0
+    for config in ("RECNA1", "RECNA2", "RECNA3"):       # a strong ridge fits the labels worse
+        assert heavy["table3"][config]["e1_nmse"]["mean"] > light["table3"][config]["e1_nmse"]["mean"] + 0.05
+    assert heavy["table4"]["RECNA_fit"]["nmse"] > light["table4"]["RECNA_fit"]["nmse"] + 0.05
+
+
 def test_collisions_after_captures_counts_only_the_window():
     from app.compare import collisions_after_captures
 

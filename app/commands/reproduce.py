@@ -34,6 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--extend-from", type=float, default=None, metavar="DEG",
                         help=f"the smallest turn fitted as +-DEG (in (0, 15]; default: the plan's, "
                              f"{FULL.extend_from:g})")
+    parser.add_argument("--ridge", type=float, default=None, metavar="L",
+                        help=f"per-sample ridge of every fitted readout (default: the plan's, {FULL.ridge:g})")
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
@@ -65,6 +67,10 @@ def run(args: argparse.Namespace) -> int:
         except ValueError as exc:
             raise UsageError(f"--extend-from: {exc}") from None
         plan = replace(plan, extend_from=args.extend_from)
+    if args.ridge is not None:
+        if not args.ridge >= 0:       # also refuses nan
+            raise UsageError(f"--ridge must be a non-negative number, got {args.ridge!r}")
+        plan = replace(plan, ridge=args.ridge)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     from app.experiments.reproduce import run_reproduce

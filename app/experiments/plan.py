@@ -47,6 +47,11 @@ class Plan:
             networks) against 79 and 75, where the teachers' own rate gives 43. Extending to 50
             lowered collisions further (E3 5 / 1651, E1 21 and 20) but cost captures, E2 and
             smoothness (docs/reservoir.md, "Saturated targets").
+        ridge: the per-sample ridge of every fitted readout (``recna reproduce --ridge``, ``recna fit
+            --ridge``). 1e-6 (about what the state noise of variance 1e-6 regularises) mostly guards
+            the solve. 1e-3 lowered E2 collisions for every preset over five E1 teachers, but over
+            root seeds 2009 and 1-5 it held 60 of the 72 requirements against 62, costing E3
+            captures and the E1 long test (docs/reservoir.md, "Ridge").
         student_drift_deg: the exploration drift (std, degrees) of the second RECNA run in E3
             and E4; the report gives results without and with it (0 skips the second run).
         seed: the root seed every other seed derives from.
@@ -66,6 +71,7 @@ class Plan:
     label_samples: int = 16
     extend_saturated: float = 35.0
     extend_from: float = 10.0
+    ridge: float = 1e-6
     student_drift_deg: float = 1.0
     seed: int = 2009
 

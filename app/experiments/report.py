@@ -22,7 +22,8 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
              f"demonstrations of {p['demo_steps']} steps; long tests {p['long_test_steps']} steps, short tests "
              f"{p['short_test_steps']} steps; {p['networks']} random networks per configuration; input weights "
              f"{p.get('input_scaling', 1.0):g} x the paper's +-0.2 (the paper calls them not critical; see "
-             "docs/reservoir.md). "
+             "docs/reservoir.md); readouts fitted by ridge regression with a per-sample ridge of "
+             f"{p.get('ridge', 1e-6):g} (docs/reservoir.md, \"Ridge\"). "
              + (f"Every network is fitted to noise-averaged labels: the teacher's mean command over "
                 f"{p['label_samples']} fresh sensings of each demonstration step (the paper fits the commands "
                 "themselves; docs/reservoir.md, \"Noise-averaged labels\"). " if p.get("label_samples") else

@@ -58,7 +58,7 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     short, long_ = plan.short_test_steps, plan.long_test_steps
 
     def fit_spec(config: str) -> dict:
-        spec = {"config": config, "input_scaling": plan.input_scaling,
+        spec = {"config": config, "input_scaling": plan.input_scaling, "ridge": plan.ridge,
                 "labels": "mean" if plan.label_samples else "commanded"}
         if not plan.extend_saturated:
             return spec

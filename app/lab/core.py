@@ -82,7 +82,7 @@ class FitSpec:
     pools: tuple[tuple[float, float], ...] = ((1.0, 1.0),)
     spectral_radius: float = 0.9
     input_scaling: float = FULL.input_scaling   # x the paper's +-0.2 input weights, as recna reproduce fits
-    ridge: float = 1e-6
+    ridge: float = FULL.ridge                  # per sample, as recna reproduce fits
     washout: int = 100
     seed: int = 0
     extend_saturated: float = FULL.extend_saturated   # 0: off; else hard-turn labels are fitted as +-this

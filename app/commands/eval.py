@@ -11,7 +11,7 @@ from app.compare import MeanCommand, TeacherShadow, reappearance_delays
 from app.controllers import ControllerFileError, load_controller
 from app.demo import label_generator
 from app.episode import run_episode, run_generators
-from app.errors import UsageError
+from app.errors import UsageError, check_option
 from app.output import emit, progress
 from sim import RobotParams, Simulator
 from reservoir import ReservoirFileError
@@ -55,10 +55,8 @@ def run(args: argparse.Namespace) -> int:
             teacher.learning = False
         mean = None
         if args.label_samples:
-            try:
-                mean = MeanCommand(teacher, sim, args.label_samples, label_generator(args.seed))
-            except ValueError as exc:
-                raise UsageError(f"--label-samples: {exc}") from None
+            mean = check_option("--label-samples", MeanCommand, teacher, sim, args.label_samples,
+                                label_generator(args.seed))
         shadow = TeacherShadow(teacher, args.steps, mean=mean)
         watchers.append(shadow)
     elif args.label_samples:

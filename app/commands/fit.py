@@ -11,7 +11,7 @@ import numpy as np
 
 from app.demo import LABELS, DemoFileError, load_demo
 from app.recna import AT_LIMIT, check_extend_from, check_extended_target, training_targets
-from app.errors import UsageError
+from app.errors import UsageError, check_option
 from app.experiments.plan import FULL
 from app.output import emit, progress as progress_bar
 from reservoir import ESN, PRESETS, ESNConfig, ReservoirFileError, format_pools, parse_pools
@@ -70,17 +70,11 @@ def run(args: argparse.Namespace) -> int:
     if not os.path.isdir(out_folder):
         raise UsageError(f"--out {args.out}: folder {out_folder} does not exist")
     if args.extend_saturated is not None:
-        try:
-            check_extended_target(args.extend_saturated)
-        except ValueError as exc:
-            raise UsageError(f"--extend-saturated: {exc}") from None
+        check_option("--extend-saturated", check_extended_target, args.extend_saturated)
     if args.extend_from is not None:
         if args.extend_saturated is None:
             raise UsageError("--extend-from needs --extend-saturated (the value the turns are fitted as)")
-        try:
-            check_extend_from(args.extend_from)
-        except ValueError as exc:
-            raise UsageError(f"--extend-from: {exc}") from None
+        check_option("--extend-from", check_extend_from, args.extend_from)
     sequences = [read_demo(path, washout=args.washout, labels=args.labels, extend_to=args.extend_saturated,
                            extend_from=args.extend_from)
                  for path in args.demo]

@@ -11,7 +11,7 @@ from app.compare import check_can_average
 from app.controllers import BUILTIN_SPECS, ControllerFileError, load_controller
 from app.demo import DemoFileError, describe, label_generator, load_demo, record_demo
 from app.episode import run_generators
-from app.errors import UsageError
+from app.errors import check_option
 from app.output import emit, progress
 from sim import RobotParams, Simulator
 from teacher import TeacherFileError
@@ -59,10 +59,7 @@ def run(args: argparse.Namespace) -> int:
         meta.update(driver_file=str(args.driver),
                     driver_sha256=None if args.driver in BUILTIN_SPECS else file_sha256(args.driver))
     if args.label_samples:
-        try:
-            check_can_average(teacher)
-        except ValueError as exc:
-            raise UsageError(f"--label-samples: {exc}") from None
+        check_option("--label-samples", check_can_average, teacher)
     with progress(args.steps, f"record {world.name}") as bar:
         path = record_demo(sim, teacher, args.steps, sim_rng, args.out, chunk=args.chunk, meta_extra=meta,
                            progress=lambda done: bar.update(done - bar.n), driver=driver,

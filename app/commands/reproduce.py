@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 from dataclasses import replace
+from typing import Callable
 
 from app.commands.teach import non_negative_int, seed_int
-from app.errors import UsageError
+from app.errors import UsageError, check_option
 from app.experiments.executors import local_pool
 from app.experiments.plan import FULL, QUICK
 from app.output import emit
@@ -46,26 +47,17 @@ def run(args: argparse.Namespace) -> int:
     if args.seeds is not None:
         if args.seed is not None:
             raise UsageError("give --seed or --seeds, not both")
-        try:
-            seeds = parse_seeds(args.seeds)
-        except ValueError as exc:
-            raise UsageError(f"--seeds: {exc}") from None
+        seeds = check_option("--seeds", parse_seeds, args.seeds)
     if args.seed is not None:
         plan = replace(plan, seed=args.seed)
     if args.label_samples is not None:
         plan = replace(plan, label_samples=args.label_samples)
     if args.extend_saturated is not None:
         if args.extend_saturated != 0:
-            try:
-                check_extended_target(args.extend_saturated)
-            except ValueError as exc:
-                raise UsageError(f"--extend-saturated: {exc} (0: off)") from None
+            check_option("--extend-saturated", check_extended_target, args.extend_saturated, note=" (0: off)")
         plan = replace(plan, extend_saturated=args.extend_saturated)
     if args.extend_from is not None:
-        try:
-            check_extend_from(args.extend_from)
-        except ValueError as exc:
-            raise UsageError(f"--extend-from: {exc}") from None
+        check_option("--extend-from", check_extend_from, args.extend_from)
         plan = replace(plan, extend_from=args.extend_from)
     if args.ridge is not None:
         if not args.ridge >= 0:       # also refuses nan
@@ -77,13 +69,8 @@ def run(args: argparse.Namespace) -> int:
 
     if seeds is not None:
         return _run_seeds(args, plan, seeds)
-
-    def tell(message: str) -> None:
-        if sys.stderr.isatty() and not args.json:
-            print(f"  {message}", file=sys.stderr)
-
     with local_pool(args.workers) as pool:
-        results = run_reproduce(args.out, plan, pool, progress=tell)
+        results = run_reproduce(args.out, plan, pool, progress=_teller(args))
     held = sum(c["required_held"] for c in results["claims"])
     lines = [f"wrote {args.out}/report.md, results.json and {len(results.get('figures', []))} figures "
              f"in {results['seconds']} s", f"claims meeting the requirement: {held}/{len(results['claims'])}"]
@@ -94,15 +81,19 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
-    from app.experiments.seeds import pooled_counts, run_seeds
-
+def _teller(args: argparse.Namespace) -> Callable[[str], None]:
+    """Progress lines on stderr, only when it is a terminal and the output is not JSON."""
     def tell(message: str) -> None:
         if sys.stderr.isatty() and not args.json:
             print(f"  {message}", file=sys.stderr)
+    return tell
+
+
+def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
+    from app.experiments.seeds import pooled_counts, run_seeds
 
     with local_pool(args.workers) as pool:
-        by_seed = run_seeds(args.out, plan, seeds, pool, progress=tell)
+        by_seed = run_seeds(args.out, plan, seeds, pool, progress=_teller(args))
     lines = [f"wrote {args.out}/seed_S for root seeds {', '.join(map(str, seeds))}, and {args.out}/seeds.md"]
     for seed, run in by_seed.items():
         held = sum(c["required_held"] for c in run["claims"])

@@ -7,6 +7,8 @@ Screenshots go to artifacts/ (git-ignored) in the repository root.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -28,6 +30,18 @@ def _blue_pixels(png: bytes) -> int:
     return int(((b > 0.7) & (r < 0.35) & (g < 0.5)).sum())
 
 
+def _arena_pixels(page, path, *, timeout: float = 10.0, **options) -> int:
+    """The arena's blue pixels in a screenshot of ``page`` (saved to ``path``). A freshly opened
+    tab has shown the walls in a paler blue for its first seconds (a CI run failed on it), so it
+    retakes the screenshot until the blue shows or ``timeout`` seconds pass; the last count."""
+    deadline = time.monotonic() + timeout
+    while True:
+        count = _blue_pixels(page.screenshot(path=str(path), **options))
+        if count > 5000 or time.monotonic() > deadline:
+            return count
+        page.wait_for_timeout(250)
+
+
 def test_lab_in_a_browser(tmp_path):
     need_browser()
     ARTIFACTS.mkdir(exist_ok=True)
@@ -38,8 +52,8 @@ def test_lab_in_a_browser(tmp_path):
             page.goto(f"http://127.0.0.1:{server.get_port()}")
             page.get_by_role("button", name="Learn", exact=True).wait_for(timeout=20000)
             page.wait_for_timeout(2500)
-            shot = page.screenshot(path=str(ARTIFACTS / "lab-1-start.png"))
-            assert _blue_pixels(shot) > 5000, "the arena (blue walls and obstacles) is not on the canvas"
+            assert _arena_pixels(page, ARTIFACTS / "lab-1-start.png") > 5000, \
+                "the arena (blue walls and obstacles) is not on the canvas"
 
             page.get_by_role("button", name="Learn", exact=True).click()
             wait_for(lambda: core.learning, what="learning on")
@@ -61,8 +75,7 @@ def test_lab_in_a_browser(tmp_path):
             wait_for(lambda: core.driver_name in core.models, what="RECNA driving")
             page.get_by_text(f"driving: {core.driver_name}", exact=False).first.wait_for(timeout=10000)
             page.wait_for_timeout(1500)
-            shot = page.screenshot(path=str(ARTIFACTS / "lab-2-recna.png"), full_page=True)
-            assert _blue_pixels(shot) > 5000
+            assert _arena_pixels(page, ARTIFACTS / "lab-2-recna.png", full_page=True) > 5000
             snap = core.snapshot()
             assert np.isfinite(snap.plot_shadow[-20:]).all()
             # A second tab sees the same lab: the same arena and the same driver.
@@ -70,7 +83,7 @@ def test_lab_in_a_browser(tmp_path):
             other.goto(f"http://127.0.0.1:{server.get_port()}")
             other.get_by_text(f"driving: {core.driver_name}", exact=False).first.wait_for(timeout=20000)
             other.wait_for_timeout(2000)
-            assert _blue_pixels(other.screenshot(path=str(ARTIFACTS / "lab-3-second-tab.png"))) > 5000
+            assert _arena_pixels(other, ARTIFACTS / "lab-3-second-tab.png") > 5000
             # Data aggregation: the model drives a recording the teacher labels; fit on both.
             model = core.driver_name
             wait_for(lambda: model in dash._rec_driver.options, what="the model offered as a driver")

@@ -224,6 +224,20 @@ def test_claims_table_marks_a_claim_a_seed_did_not_have():
     assert table.splitlines()[-1] == "| all claims | 1/2 | 0/1 | |"
 
 
+def test_claims_table_marks_a_collision_claim_failed_against_a_teacher_with_none():
+    from app.experiments.plan import Plan
+    from app.experiments.seeds import claims_table, seeds_report
+
+    def e1(recna, inasy):
+        return {"claim": "E1", "required_held": recna <= 1.5 * inasy,
+                "counts": {"RECNA": recna, "INASY": inasy, "bar_ratio": 1.5, "exposure": 1.0}}
+
+    by_seed = {1: [e1(4, 0)], 2: [e1(9, 2)], 3: [e1(1, 3)]}
+    assert "| E1 | **no** (INASY 0) | **no** | yes | 1/3 |" in claims_table(by_seed)
+    assert "Collision claims failed 2 times; 1 of these were against an INASY" in seeds_report(by_seed, Plan())
+    assert "Every collision claim held under every seed." in seeds_report({3: [e1(1, 3)]}, Plan())
+
+
 def test_pooled_counts_sum_the_seeds_and_hold_the_sum_to_the_bar():
     from app.experiments.seeds import pooled_counts
 

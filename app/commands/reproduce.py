@@ -90,14 +90,15 @@ def _teller(args: argparse.Namespace) -> Callable[[str], None]:
 
 
 def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
-    from app.experiments.seeds import pooled_counts, run_seeds
+    from app.experiments.seeds import against_no_collisions, pooled_counts, run_seeds
 
     with local_pool(args.workers) as pool:
         by_seed = run_seeds(args.out, plan, seeds, pool, progress=_teller(args))
     lines = [f"wrote {args.out}/seed_S for root seeds {', '.join(map(str, seeds))}, and {args.out}/seeds.md"]
     for seed, run in by_seed.items():
         held = sum(c["required_held"] for c in run["claims"])
-        failed = [c["claim"] for c in run["claims"] if not c["required_held"]]
+        failed = [c["claim"] + (" (INASY 0)" if against_no_collisions(c) else "")
+                  for c in run["claims"] if not c["required_held"]]
         lines.append(f"  seed {seed}: {held}/{len(run['claims'])} claims meeting the requirement in {run['seconds']} s"
                      + (f"; not: {'; '.join(failed)}" if failed else ""))
     pooled = pooled_counts({seed: run["claims"] for seed, run in by_seed.items()})

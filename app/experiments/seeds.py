@@ -61,6 +61,7 @@ def seeds_report(by_seed: dict[int, list[dict]], plan: Plan) -> str:
         f"{plan.short_test_steps} and {plan.long_test_steps} steps). Each seed's own report is in "
         "`seed_S/report.md`. A cell says whether the claim's requirement held under that seed.", "",
         claims_table(by_seed), "",
+        _zero_reference_summary(by_seed), "",
         "## Collision claims pooled over the seeds", "",
         "Each seed has its own teachers (learning seeds root + 1 in E1, root + 3 in E3), networks and tests. Summed over "
         "the seeds, RECNA's and INASY's collisions in the same tests are held to the claim's bar; p is the "
@@ -72,21 +73,46 @@ def seeds_report(by_seed: dict[int, list[dict]], plan: Plan) -> str:
 def claims_table(by_seed: dict[int, list[dict]]) -> str:
     """A markdown table: a row per claim (in the first seed's order, then any new ones), a
     column per seed (``yes``, ``**no**``, or ``-`` when that seed's run has no such claim), and
-    how many seeds held it; the last row, how many claims held under each seed."""
+    how many seeds held it; the last row, how many claims held under each seed. A collision
+    claim that failed against an INASY with no collisions at all is marked ``**no** (INASY 0)``:
+    its bar was 0, whatever the ratio."""
     seeds = list(by_seed)
     names: list[str] = []
     for claims in by_seed.values():
         names += [c["claim"] for c in claims if c["claim"] not in names]
-    held = {s: {c["claim"]: bool(c["required_held"]) for c in claims} for s, claims in by_seed.items()}
+    by_name = {s: {c["claim"]: c for c in claims} for s, claims in by_seed.items()}
     lines = ["| claim | " + " | ".join(f"seed {s}" for s in seeds) + " | held |",
              "|---|" + "---|" * len(seeds) + "---|"]
     for name in names:
-        marks = [held[s].get(name) for s in seeds]
-        cells = ["-" if m is None else ("yes" if m else "**no**") for m in marks]
-        present = sum(m is not None for m in marks)
-        lines.append(f"| {name} | " + " | ".join(cells) + f" | {sum(bool(m) for m in marks)}/{present} |")
-    lines.append("| all claims | " + " | ".join(f"{sum(held[s].values())}/{len(held[s])}" for s in seeds) + " | |")
+        marks = [by_name[s].get(name) for s in seeds]
+        cells = ["-" if c is None else _cell(c) for c in marks]
+        present = sum(c is not None for c in marks)
+        held = sum(bool(c["required_held"]) for c in marks if c is not None)
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {held}/{present} |")
+    lines.append("| all claims | " + " | ".join(
+        f"{sum(bool(c['required_held']) for c in by_name[s].values())}/{len(by_name[s])}" for s in seeds) + " | |")
     return "\n".join(lines)
+
+
+def _zero_reference_summary(by_seed: dict[int, list[dict]]) -> str:
+    failed = [c for claims in by_seed.values() for c in claims if "counts" in c and not c["required_held"]]
+    zero = sum(against_no_collisions(c) for c in failed)
+    if not failed:
+        return "Every collision claim held under every seed."
+    return (f"Collision claims failed {len(failed)} times; {zero} of these were against an INASY that did not "
+            "collide in those tests (marked INASY 0), where the bar is 0 collisions whatever the claim's ratio. "
+            "The pooled table below weighs each seed's counts with the others'.")
+
+
+def _cell(claim: dict) -> str:
+    if claim["required_held"]:
+        return "yes"
+    return "**no** (INASY 0)" if against_no_collisions(claim) else "**no**"
+
+
+def against_no_collisions(claim: dict) -> bool:
+    """Whether ``claim`` is a collision claim whose INASY had no collisions in its tests."""
+    return "counts" in claim and claim["counts"]["INASY"] == 0
 
 
 def pooled_counts(by_seed: dict[int, list[dict]]) -> list[dict[str, Any]]:

@@ -173,25 +173,71 @@ def test_bench_measures_every_headline(capsys):
     assert "RECNA tick, 600 units" in format_report(m)
 
 
-def test_reproduce_rerun_gives_the_same_numbers(tmp_path):
-    from app.experiments.executors import local_pool
+def _tiny_plan():
     from app.experiments.plan import Plan
-    from app.experiments.reproduce import run_reproduce
 
-    tiny = Plan(learn_e1_steps=2000, learn_e3_steps=2000, demo_steps=1500, long_test_steps=800,
+    return Plan(learn_e1_steps=2000, learn_e3_steps=2000, demo_steps=1500, long_test_steps=800,
                 short_test_steps=500, networks=1, teacher_runs=1, e3_networks=2, e1_more_teachers=1, e4_steps=800,
                 seed=11)
+
+
+def _numbers(results):
+    """A run's measured numbers, without its timings."""
+    keep = {k: results[k] for k in ("e1_networks", "e1_teachers", "table3", "claims", "smoothness")}
+    keep["table4"] = {k: {m: v for m, v in results["table4"][k].items() if m not in ("seconds", "steps_per_second", "controller")}
+                      for k in ("INASY", "RECNA")}
+    return json.loads(json.dumps(keep, default=str))
+
+
+def test_reproduce_rerun_gives_the_same_numbers(tmp_path):
+    from app.experiments.executors import local_pool
+    from app.experiments.reproduce import run_reproduce
+
     with local_pool(2) as pool:
-        first = run_reproduce(tmp_path / "a", tiny, pool)
-        second = run_reproduce(tmp_path / "b", tiny, pool)
+        first = run_reproduce(tmp_path / "a", _tiny_plan(), pool)
+        second = run_reproduce(tmp_path / "b", _tiny_plan(), pool)
+    assert _numbers(first) == _numbers(second)
 
-    def numbers(results):
-        keep = {k: results[k] for k in ("e1_networks", "e1_teachers", "table3", "claims", "smoothness")}
-        keep["table4"] = {k: {m: v for m, v in results["table4"][k].items() if m not in ("seconds", "steps_per_second", "controller")}
-                          for k in ("INASY", "RECNA")}
-        return json.loads(json.dumps(keep, default=str))
 
-    assert numbers(first) == numbers(second)
+def test_reproduce_on_a_dask_cluster_gives_the_local_pools_numbers(tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    from app.experiments.executors import local_pool
+    from app.experiments.reproduce import run_reproduce
+
+    with local_pool(2) as pool:
+        local = run_reproduce(tmp_path / "local", _tiny_plan(), pool)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        from app.experiments.executors import dask_executor
+
+        with dask_executor(cluster.scheduler_address) as executor:
+            on_dask = run_reproduce(tmp_path / "dask", _tiny_plan(), executor)
+        assert main(["reproduce", "--quick", "--out", str(tmp_path / "cli"), "--scheduler",
+                     cluster.scheduler_address, "--json"]) == 0
+    assert _numbers(on_dask) == _numbers(local)
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (tmp_path / "cli" / "report.md").exists() and len(summary["claims"]) == len(local["claims"])
+
+
+def test_one_blas_thread_limits_the_process_a_call_runs_in(monkeypatch):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from app.experiments.executors import OneBlasThread
+
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        monkeypatch.delenv(name, raising=False)    # a Dask LocalCluster sets them in this process
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        if pool.submit(_blas_threads).result() == 1:
+            pytest.skip("this machine's BLAS runs one thread anyway")
+        assert OneBlasThread(pool).submit(_blas_threads).result() == 1    # the same worker process
+
+
+def _blas_threads() -> int:
+    import numpy  # noqa: F401  (loads the BLAS)
+    from threadpoolctl import threadpool_info
+
+    return max(info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas")
 
 
 def test_reproduce_seeds_runs_each_root_seed_and_tabulates_the_claims(tmp_path, capsys):

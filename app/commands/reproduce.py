@@ -9,7 +9,7 @@ from typing import Callable
 
 from app.commands.teach import non_negative_int, seed_int
 from app.errors import UsageError, check_option
-from app.experiments.executors import local_pool
+from app.experiments.executors import open_executor
 from app.experiments.plan import FULL, QUICK
 from app.output import emit
 from app.experiments.seeds import parse_seeds
@@ -37,7 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{FULL.extend_from:g})")
     parser.add_argument("--ridge", type=float, default=None, metavar="L",
                         help=f"per-sample ridge of every fitted readout (default: the plan's, {FULL.ridge:g})")
-    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="local worker processes (default: one per core)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run the trials on this Dask scheduler (tcp://host:port; the 'dask' extra); "
+                             "its workers must see DIR at the same path")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
 
@@ -65,12 +69,14 @@ def run(args: argparse.Namespace) -> int:
         plan = replace(plan, ridge=args.ridge)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        raise UsageError("give --workers or --scheduler, not both (the cluster has its own workers)")
     from app.experiments.reproduce import run_reproduce
 
     if seeds is not None:
         return _run_seeds(args, plan, seeds)
-    with local_pool(args.workers) as pool:
-        results = run_reproduce(args.out, plan, pool, progress=_teller(args))
+    with open_executor(args.scheduler, args.workers) as executor:
+        results = run_reproduce(args.out, plan, executor, progress=_teller(args))
     held = sum(c["required_held"] for c in results["claims"])
     lines = [f"wrote {args.out}/report.md, results.json and {len(results.get('figures', []))} figures "
              f"in {results['seconds']} s", f"claims meeting the requirement: {held}/{len(results['claims'])}"]
@@ -92,8 +98,8 @@ def _teller(args: argparse.Namespace) -> Callable[[str], None]:
 def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
     from app.experiments.seeds import against_no_collisions, pooled_counts, run_seeds
 
-    with local_pool(args.workers) as pool:
-        by_seed = run_seeds(args.out, plan, seeds, pool, progress=_teller(args))
+    with open_executor(args.scheduler, args.workers) as executor:
+        by_seed = run_seeds(args.out, plan, seeds, executor, progress=_teller(args))
     lines = [f"wrote {args.out}/seed_S for root seeds {', '.join(map(str, seeds))}, and {args.out}/seeds.md"]
     for seed, run in by_seed.items():
         held = sum(c["required_held"] for c in run["claims"])

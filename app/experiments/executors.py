@@ -11,6 +11,8 @@ import os
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Iterator
 
+from app.errors import UsageError
+
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "NUMBA_NUM_THREADS": "1"}
 
@@ -39,13 +41,47 @@ def local_pool(workers: int | None = None) -> Iterator[Executor]:
 
 @contextlib.contextmanager
 def dask_executor(address: str) -> Iterator[Executor]:
-    """An executor backed by the Dask distributed scheduler at ``address`` (extra ``dask``)."""
+    """An executor backed by the Dask distributed scheduler at ``address`` (extra ``dask``).
+
+    Every call runs with one BLAS thread in its worker process (:class:`OneBlasThread`), as in
+    :func:`local_pool`, so a trial computes the same floats on a cluster as on this machine.
+    Trials exchange file paths, so the workers must see the output folder at the same path (one
+    machine, or a shared filesystem)."""
     try:
         from distributed import Client
+        import threadpoolctl  # noqa: F401
     except ImportError as exc:  # pragma: no cover - depends on the installed extras
-        raise RuntimeError("--scheduler needs the 'dask' extra: pip install 'recna-lab[dask]'") from exc
-    with Client(address, timeout="10s") as client:
-        yield client.get_executor()
+        raise UsageError("--scheduler needs the 'dask' extra: pip install 'recna-lab[dask]'") from exc
+    try:
+        client = Client(address, timeout="10s")
+    except ValueError as exc:                    # a malformed address; unreachable ones are OSErrors
+        raise UsageError(f"--scheduler: {exc}") from None
+    with client:
+        yield OneBlasThread(client.get_executor())
+
+
+class OneBlasThread(Executor):
+    """Wraps an executor so that every submitted call first limits BLAS to one thread in the
+    process it runs in. A multi-threaded BLAS sums a float32 mat-vec in another order, and a
+    closed-loop run diverges from the last bit on."""
+
+    def __init__(self, inner: Executor):
+        self._inner = inner
+
+    def submit(self, fn, /, *args, **kwargs):
+        return self._inner.submit(_with_one_blas_thread, fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._inner.shutdown(wait=wait)
+
+
+def _with_one_blas_thread(fn, /, *args, **kwargs):
+    # Set for the whole process and never restored: a context manager would restore the old
+    # limit while another task in the same worker process is still computing.
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+    return fn(*args, **kwargs)
 
 
 def open_executor(scheduler: str | None = None, workers: int | None = None):

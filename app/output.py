@@ -33,3 +33,35 @@ def progress(total: int, desc: str, *, enabled: bool | None = None):
     show = sys.stderr.isatty() if enabled is None else enabled
     return tqdm(total=total, desc=desc, disable=not show, unit="step", unit_scale=True,
                 file=sys.stderr, leave=False)
+
+
+class StageBars:
+    """One tqdm bar per stage of a run, on stderr and only when it is a terminal (or
+    ``enabled``): call it as ``bars(stage, done, total, item)``; a new stage closes the last
+    stage's bar and opens its own. ``close()`` ends the last one."""
+
+    def __init__(self, *, enabled: bool | None = None):
+        self._show = sys.stderr.isatty() if enabled is None else enabled
+        self._stage: str | None = None
+        self._bar = None
+
+    def __call__(self, stage: str, done: int, total: int, item: str) -> None:
+        if not self._show:
+            return
+        if stage != self._stage:
+            self.close()
+            from tqdm import tqdm
+
+            self._stage = stage
+            self._bar = tqdm(total=total, desc=stage, unit="job", file=sys.stderr, leave=True)
+        self._bar.total = total
+        self._bar.n = done
+        if item:
+            self._bar.set_postfix_str(item, refresh=False)
+        self._bar.refresh()
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+        self._bar, self._stage = None, None
+

@@ -193,10 +193,33 @@ def test_reproduce_rerun_gives_the_same_numbers(tmp_path):
     from app.experiments.executors import local_pool
     from app.experiments.reproduce import run_reproduce
 
+    calls = []
     with local_pool(2) as pool:
-        first = run_reproduce(tmp_path / "a", _tiny_plan(), pool)
+        first = run_reproduce(tmp_path / "a", _tiny_plan(), pool, progress=lambda *call: calls.append(call))
         second = run_reproduce(tmp_path / "b", _tiny_plan(), pool)
     assert _numbers(first) == _numbers(second)
+    # the progress callback: each stage counts from 0 up to its total, teachers before trials
+    assert [c[0] for c in calls] == sorted((c[0] for c in calls), key=["teachers", "trials"].index)
+    for stage in ("teachers", "trials"):
+        done = [c[1] for c in calls if c[0] == stage]
+        total = {c[2] for c in calls if c[0] == stage}
+        assert done == list(range(len(done))) and total == {done[-1]} and done[-1] > 0
+
+
+def test_stage_bars_draw_one_bar_per_stage_on_stderr(capsys):
+    from app.output import StageBars
+
+    bars = StageBars(enabled=True)
+    for stage, total in (("teachers", 2), ("trials", 3)):
+        for done in range(total + 1):
+            bars(stage, done, total, f"job {done}")
+    bars.close()
+    err = capsys.readouterr().err
+    assert "teachers: 100%" in err and "2/2" in err and "trials: 100%" in err and "3/3" in err
+    quiet = StageBars(enabled=False)
+    quiet("trials", 1, 3, "job")
+    quiet.close()
+    assert capsys.readouterr().err == ""
 
 
 def test_reproduce_on_a_dask_cluster_gives_the_local_pools_numbers(tmp_path, capsys):
@@ -234,7 +257,6 @@ def test_one_blas_thread_limits_the_process_a_call_runs_in(monkeypatch):
 
 
 def _blas_threads() -> int:
-    import numpy  # noqa: F401  (loads the BLAS)
     from threadpoolctl import threadpool_info
 
     return max(info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas")

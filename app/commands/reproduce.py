@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from dataclasses import replace
-from typing import Callable
 
 from app.commands.teach import non_negative_int, seed_int
 from app.errors import UsageError, check_option
 from app.experiments.executors import open_executor
 from app.experiments.plan import FULL, QUICK
-from app.output import emit
+from app.output import StageBars, emit
 from app.experiments.seeds import parse_seeds
 from app.recna import check_extend_from, check_extended_target
 
@@ -75,8 +73,10 @@ def run(args: argparse.Namespace) -> int:
 
     if seeds is not None:
         return _run_seeds(args, plan, seeds)
+    bars = _bars(args)
     with open_executor(args.scheduler, args.workers) as executor:
-        results = run_reproduce(args.out, plan, executor, progress=_teller(args))
+        results = run_reproduce(args.out, plan, executor, progress=bars)
+    bars.close()
     held = sum(c["required_held"] for c in results["claims"])
     lines = [f"wrote {args.out}/report.md, results.json and {len(results.get('figures', []))} figures "
              f"in {results['seconds']} s", f"claims meeting the requirement: {held}/{len(results['claims'])}"]
@@ -87,19 +87,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _teller(args: argparse.Namespace) -> Callable[[str], None]:
-    """Progress lines on stderr, only when it is a terminal and the output is not JSON."""
-    def tell(message: str) -> None:
-        if sys.stderr.isatty() and not args.json:
-            print(f"  {message}", file=sys.stderr)
-    return tell
-
-
 def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
     from app.experiments.seeds import against_no_collisions, pooled_counts, run_seeds
 
+    bars = _bars(args)
     with open_executor(args.scheduler, args.workers) as executor:
-        by_seed = run_seeds(args.out, plan, seeds, executor, progress=_teller(args))
+        by_seed = run_seeds(args.out, plan, seeds, executor, progress=bars)
+    bars.close()
     lines = [f"wrote {args.out}/seed_S for root seeds {', '.join(map(str, seeds))}, and {args.out}/seeds.md"]
     for seed, run in by_seed.items():
         held = sum(c["required_held"] for c in run["claims"])
@@ -117,3 +111,8 @@ def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
                "seeds": {str(s): run for s, run in by_seed.items()}}
     emit(summary, "\n".join(lines), as_json=args.json)
     return 0
+
+
+def _bars(args: argparse.Namespace) -> StageBars:
+    """Progress bars on stderr, only when it is a terminal and the output is not JSON."""
+    return StageBars(enabled=False if args.json else None)

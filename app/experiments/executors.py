@@ -49,7 +49,7 @@ def dask_executor(address: str) -> Iterator[Executor]:
     machine, or a shared filesystem)."""
     try:
         from distributed import Client
-        import threadpoolctl  # noqa: F401
+        import threadpoolctl  # noqa: F401  (each call needs it on the workers)
     except ImportError as exc:  # pragma: no cover - depends on the installed extras
         raise UsageError("--scheduler needs the 'dask' extra: pip install 'recna-lab[dask]'") from exc
     try:

@@ -32,13 +32,18 @@ def _seeds(plan: Plan) -> dict[str, int]:
     return {"learn_E1": base + 1, "learn_E3": base + 3, "test": base + 100, "nets": base}
 
 
+Progress = Callable[[str, int, int, str], None]
+"""``progress(stage, done, total, item)``: ``done`` of the stage's ``total`` jobs have finished,
+the last of them ``item``. Stages: ``"teachers"`` (INASY learning and recording), ``"trials"``."""
+
+
 def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
-                  progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+                  progress: Progress | None = None) -> dict[str, Any]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     seeds = _seeds(plan)
     started = time.perf_counter()
-    tell = progress or (lambda _msg: None)
+    tell = progress or (lambda _stage, _done, _total, _item: None)
 
     prep_futures = {w: executor.submit(teach_and_record, w, learn_steps=getattr(plan, f"learn_{w.lower()}_steps"),
                                        demo_steps=plan.demo_steps, seed=seeds[f"learn_{w}"], out_dir=str(out),
@@ -47,11 +52,16 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     more_futures = [executor.submit(teach_and_record, "E1", learn_steps=plan.learn_e1_steps, demo_steps=plan.demo_steps,
                                     seed=seed, out_dir=str(_more_teachers_dir(out, j)), label_samples=plan.label_samples)
                     for j, seed in enumerate(_more_teacher_seeds(plan))]
+    teachers = len(prep_futures) + len(more_futures)
+    tell("teachers", 0, teachers, "")
     prep = {}
     for w, fut in prep_futures.items():
         prep[w] = fut.result()
-        tell(f"INASY learned in {w} and recorded its demonstration")
-    more = [fut.result() for fut in more_futures]
+        tell("teachers", len(prep), teachers, f"INASY in {w}")
+    more = []
+    for j, fut in enumerate(more_futures):
+        more.append(fut.result())
+        tell("teachers", len(prep) + len(more), teachers, f"E1 teacher {j + 2}")
     t1, d1 = prep["E1"]["teacher"], prep["E1"]["demo"]
     t3, d3 = prep["E3"]["teacher"], prep["E3"]["demo"]
     test_seed = seeds["test"]
@@ -109,9 +119,10 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
 
     names = {fut: name for name, fut in jobs.items()}
     done: dict[str, Any] = {}
+    tell("trials", 0, len(jobs), "")
     for fut in as_completed(names):
         done[names[fut]] = fut.result()
-        tell(f"{names[fut]} done ({len(done)}/{len(jobs)})")
+        tell("trials", len(done), len(jobs), names[fut])
 
     results, traces = summarise(plan, prep, done, more)
     results["seconds"] = round(time.perf_counter() - started, 1)

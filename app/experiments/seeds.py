@@ -12,11 +12,11 @@ import json
 from concurrent.futures import Executor
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
 from app.experiments.plan import Plan
 from app.experiments.report import excess_p_value
-from app.experiments.reproduce import run_reproduce
+from app.experiments.reproduce import Progress, run_reproduce
 from worlds.fileio import atomic_write_bytes
 
 
@@ -34,16 +34,17 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def run_seeds(out_dir: str | Path, plan: Plan, seeds: Sequence[int], executor: Executor, *,
-              progress: Callable[[str], None] | None = None) -> dict[int, dict[str, Any]]:
+              progress: Progress | None = None) -> dict[int, dict[str, Any]]:
     """``run_reproduce`` once per root seed (``plan`` with that seed) into ``out_dir/seed_S``;
-    writes the claims table. Returns ``{seed: {"claims": [...], "seconds": s}}``."""
+    writes the claims table. Returns ``{seed: {"claims": [...], "seconds": s}}``. ``progress``
+    is ``run_reproduce``'s, its stage named ``"seed S: teachers"`` and so on."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    tell = progress or (lambda _msg: None)
+    tell = progress or (lambda _stage, _done, _total, _item: None)
     by_seed: dict[int, dict[str, Any]] = {}
     for seed in seeds:
         results = run_reproduce(out / f"seed_{seed}", replace(plan, seed=seed), executor,
-                                progress=lambda msg, s=seed: tell(f"seed {s}: {msg}"))
+                                progress=lambda stage, *rest, s=seed: tell(f"seed {s}: {stage}", *rest))
         by_seed[seed] = {"claims": results["claims"], "seconds": results["seconds"]}
     claims = {seed: run["claims"] for seed, run in by_seed.items()}
     atomic_write_bytes(out / "seeds.md", (seeds_report(claims, plan) + "\n").encode())

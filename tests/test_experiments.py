@@ -377,3 +377,38 @@ def test_excess_p_value_separates_few_events_from_many():
     assert excess_p_value(8, 0, 1.5) < 0.05         # 8 against none: above 1.5x
     assert excess_p_value(0, 0, 2.0) == 1.0
     assert excess_p_value(2, 1, 2.0) == pytest.approx(20 / 27)   # 3 (2/3)^2 (1/3) + (2/3)^3
+
+
+def _committed_results() -> dict:
+    return json.loads((Path(__file__).resolve().parents[1] / "docs" / "reproduce" / "results.json").read_text())
+
+
+def _fail(results: dict, claim: str) -> None:
+    next(c for c in results["claims"] if c["claim"] == claim)["required_held"] = False
+
+
+def test_report_explains_a_failed_e2_claim_with_its_networks_counts():
+    from app.experiments.report import explain
+
+    results = _committed_results()
+    results["table3"]["RECNA2"]["e2_collisions"]["values"] = [1.0, 14.0, 13.0, 6.0, 2.0, 2.0, 2.0, 1.0, 3.0, 25.0]
+    _fail(results, "E2: RECNA2 mean collisions per short test")
+    (line,) = [f for f in explain(results) if f.startswith("E2")]
+    assert line.startswith("E2, RECNA2: its networks collided 1, 14, 13, 6, 2, 2, 2, 1, 3, 25 times")
+    assert "3 of 10 above the required mean of 6" in line
+
+
+def test_report_says_when_a_collision_claim_failed_against_an_inasy_that_never_collided():
+    from app.experiments.report import explain
+
+    results = _committed_results()
+    runs = results["table4"]["INASY_runs"]["collisions"]
+    runs["values"] = [0.0] * len(runs["values"])
+    _fail(results, "E3: RECNA collisions vs INASY")
+    (line,) = [f for f in explain(results) if f.startswith("E3, RECNA:")]
+    assert "INASY did not collide at all (10 runs of 100,000 steps)" in line
+    assert "its networks had 15 collisions" in line
+    # the committed run's E1 failure: its counts, in words that agree with them
+    (e1,) = [f for f in explain(_committed_results()) if f.startswith("E1")]
+    assert "RECNA1 had 4 collisions over its 10 networks" in e1 and "a split of 4 events" in e1
+    assert e1.count("The short tests: if RECNA's rate") == 1 and "The long test:" not in e1

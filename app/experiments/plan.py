@@ -93,3 +93,9 @@ PAPER = {
                "RECNA3": {"e2_collisions": (3.5, 3.9), "e1_nmse": (0.7582, 0.0015)}},
     "table4": {"INASY": {"collisions": 4, "captures": 186}, "RECNA": {"collisions": 2, "captures": 182}},
 }
+
+#: E2's bars (mean collisions per short test over the networks): the issue's requirement, and its
+#: goal, the paper's Table 3.
+E2_REQUIRED = {"RECNA1": 10.0, "RECNA2": 6.0, "RECNA3": 6.0}
+E2_GOAL = {"RECNA1": 6.3, "RECNA2": 4.7, "RECNA3": 3.5}
+

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from app.experiments.plan import PAPER
+from app.experiments.plan import E2_REQUIRED, PAPER
 from worlds.fileio import atomic_write_bytes
 
 
@@ -168,8 +168,17 @@ def _count_evidence(claim: dict[str, Any] | None) -> str:
     exposure = counts.get("exposure", 1.0)
     over = f" (RECNA's {counts['RECNA']} over {exposure:g} times INASY's steps)" if exposure != 1 else ""
     return (f"If RECNA's rate were exactly {counts['bar_ratio']:g} x INASY's, a split of "
-            f"{counts['RECNA'] + counts['INASY']} events{over} this uneven or more would happen with probability "
+            f"{_count(counts['RECNA'] + counts['INASY'], 'event')}{over} this uneven or more would happen with probability "
             f"{p:.2g} (one-sided binomial test), {verdict}.")
+
+
+def _lower_first(text: str) -> str:
+    return text[:1].lower() + text[1:]
+
+
+def _count(n: float, noun: str) -> str:
+    """``_count(1, "event")`` -> "1 event", ``_count(4, "event")`` -> "4 events"."""
+    return f"{n:.0f} {noun}" + ("" if round(n) == 1 else "s")
 
 
 def _pooled_e1(t: dict[str, Any] | None) -> str:
@@ -190,10 +199,22 @@ def explain(results: dict[str, Any]) -> list[str]:
         out.append(f"E1: INASY did not collide at all (0 in {len(n['INASY_runs']['values'])} short runs, "
                    f"{long_['INASY']['collisions']} in the long test; the paper's INASY had 8 per 100,000 steps), "
                    f"so a ratio to it holds only if RECNA1 never collides; RECNA1 had "
-                   f"{sum(n['RECNA1_networks']['values']):.0f} collisions over its {len(n['RECNA1_networks']['values'])} "
-                   f"networks and {long_['RECNA1']['collisions']} in the long test. "
-                   + _count_evidence(by_name.get("E1: RECNA1 vs INASY collisions (mean per short test)"))
+                   f"{_count(sum(n['RECNA1_networks']['values']), 'collision')} over its "
+                   f"{len(n['RECNA1_networks']['values'])} networks and {long_['RECNA1']['collisions']} in the long test. "
+                   + " ".join(f"{where}: {_lower_first(_count_evidence(by_name[name]))}" for where, name in (
+                       ("The short tests", "E1: RECNA1 vs INASY collisions (mean per short test)"),
+                       ("The long test", "E1 long test: RECNA1 collides less than INASY (paper: 0 vs 8 in 100,000 steps)"))
+                       if name in failed)
                    + _pooled_e1(results.get("e1_teachers")))
+    t3 = results["table3"]
+    for config, required in E2_REQUIRED.items():
+        if f"E2: {config} mean collisions per short test" in failed:
+            values = t3[config]["e2_collisions"]["values"]
+            above = sum(v > required for v in values)
+            out.append(f"E2, {config}: its networks collided {', '.join(f'{v:.0f}' for v in values)} times in their "
+                       f"tests, {above} of {len(values)} above the required mean of {required:g} (the E1 teacher: "
+                       f"{_ms(t3['INASY']['e2_collisions'])}). E2 is a world none of them was trained in; how often "
+                       "a network collides there varies widely from one random reservoir to the next.")
     t4 = results["table4"]
     if "E3: RECNA captures vs INASY" in failed:
         nets = t4["RECNA_networks"]
@@ -205,9 +226,15 @@ def explain(results: dict[str, Any]) -> list[str]:
         row = t4.get(key)
         if row and f"E3: {label} collisions vs INASY" in failed and sum(row["collisions"]["values"]):
             after, total = round(sum(row["collisions_after_captures"]["values"])), round(sum(row["collisions"]["values"]))
-            text = (f"E3, {label}: {after} of its networks' {total} collisions came within 20 steps after a capture "
-                    f"(INASY's runs: {round(sum(t4['INASY_runs']['collisions_after_captures']['values']))} of "
-                    f"{round(sum(t4['INASY_runs']['collisions']['values']))}). ")
+            runs = t4["INASY_runs"]
+            inasy = round(sum(runs["collisions"]["values"]))
+            if inasy == 0:
+                text = (f"E3, {label}: INASY did not collide at all ({_count(runs['runs'], 'run')} of "
+                        f"{t4['INASY']['steps']:,} steps), so a ratio to it holds only if RECNA never collides; its "
+                        f"networks had {_count(total, 'collision')}, {after} of them within 20 steps after a capture. ")
+            else:
+                text = (f"E3, {label}: {after} of its networks' {_count(total, 'collision')} came within 20 steps after "
+                        f"a capture (INASY's runs: {round(sum(runs['collisions_after_captures']['values']))} of {inasy}). ")
             if 2 * after >= total:
                 text += ("Facing the walls behind a vanished corner target the teacher turns at the full 15 "
                          "degrees a step to its escape side; the student's turn there is a regression's smoothed "

@@ -18,7 +18,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.compare import collisions_after_captures, reappearance_delays
-from app.experiments.plan import Plan
+from app.experiments.plan import E2_GOAL, E2_REQUIRED, Plan
 from app.experiments.prepare import teach_and_record
 from app.experiments.report import excess_p_value
 from app.experiments.trials import fit_and_test, drive_trial
@@ -294,12 +294,10 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
           long_["RECNA1"]["collisions"] <= 1.5 * long_["INASY"]["collisions"], long_["RECNA1"]["collisions"] == 0,
           counts=(long_["RECNA1"]["collisions"], long_["INASY"]["collisions"], 1.5))
     t3 = r["table3"]
-    req = {"RECNA1": 10, "RECNA2": 6, "RECNA3": 6}
-    goal = {"RECNA1": 6.3, "RECNA2": 4.7, "RECNA3": 3.5}
     for config in CONFIGS:
-        m = t3[config]["e2_collisions"]["mean"]
-        claim(f"E2: {config} mean collisions per short test", f"{m:.2f}", f"<= {req[config]}",
-              f"<= {goal[config]}", m <= req[config], m <= goal[config])
+        m, req, goal = t3[config]["e2_collisions"]["mean"], E2_REQUIRED[config], E2_GOAL[config]
+        claim(f"E2: {config} mean collisions per short test", f"{m:.2f}", f"<= {req:g}", f"<= {goal:g}",
+              m <= req, m <= goal)
     for label, key in (("RECNA", "RECNA_networks"), ("RECNA with drift", "RECNA_drift_networks")):
         if key in r["table4"]:
             _e3_claims(claim, label, r["table4"]["INASY_runs"], r["table4"][key])

@@ -412,3 +412,24 @@ def test_report_says_when_a_collision_claim_failed_against_an_inasy_that_never_c
     (e1,) = [f for f in explain(_committed_results()) if f.startswith("E1")]
     assert "RECNA1 had 4 collisions over its 10 networks" in e1 and "a split of 4 events" in e1
     assert e1.count("The short tests: if RECNA's rate") == 1 and "The long test:" not in e1
+
+
+def test_seeds_run_at_once_give_the_same_claims_and_files_as_one_after_another(tmp_path):
+    from dataclasses import replace
+
+    from app.experiments.executors import local_pool
+    from app.experiments.seeds import run_seeds
+
+    plan = replace(_tiny_plan(), e1_more_teachers=0)
+    stages = []
+    with local_pool(2) as pool:
+        serial = run_seeds(tmp_path / "serial", plan, [11, 12], pool)
+        together = run_seeds(tmp_path / "together", plan, [11, 12], pool, at_once=2,
+                             progress=lambda *call: stages.append(call))
+    assert list(together) == [11, 12]
+    assert {s: r["claims"] for s, r in together.items()} == {s: r["claims"] for s, r in serial.items()}
+    for seed in (11, 12):
+        figures = sorted(p.name for p in (tmp_path / "together" / f"seed_{seed}").glob("*.png"))
+        assert figures and figures == sorted(p.name for p in (tmp_path / "serial" / f"seed_{seed}").glob("*.png"))
+    assert (tmp_path / "together" / "seeds.md").read_text() == (tmp_path / "serial" / "seeds.md").read_text()
+    assert {c[0] for c in stages} == {"seeds"} and stages[-1][1] == stages[-1][2] > 0   # one count over both runs

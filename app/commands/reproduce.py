@@ -38,8 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=int, default=None,
                         help="local worker processes (default: one per core)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
-                        help="run the trials on this Dask scheduler (tcp://host:port; the 'dask' extra); "
-                             "its workers must see DIR at the same path")
+                        help="run the trials on this Dask scheduler (tcp://host:port; the 'dask' extra), "
+                             "with --seeds every seed's run at once; its workers must see DIR at the same path")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
 
@@ -92,7 +92,8 @@ def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
 
     bars = _bars(args)
     with open_executor(args.scheduler, args.workers) as executor:
-        by_seed = run_seeds(args.out, plan, seeds, executor, progress=bars)
+        by_seed = run_seeds(args.out, plan, seeds, executor, progress=bars,
+                            at_once=len(seeds) if args.scheduler else 1)
     bars.close()
     lines = [f"wrote {args.out}/seed_S for root seeds {', '.join(map(str, seeds))}, and {args.out}/seeds.md"]
     for seed, run in by_seed.items():

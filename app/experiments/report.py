@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -248,12 +249,18 @@ def explain(results: dict[str, Any]) -> list[str]:
     return out
 
 
+#: pyplot is not thread-safe: runs that finish at the same time (``run_seeds(at_once=...)``) draw
+#: their figures one after another.
+_FIGURES = threading.Lock()
+
+
 def write_report(out: Path, results: dict[str, Any], traces: dict[str, np.ndarray]) -> None:
     try:
         from app.experiments.figures import draw_all
     except ImportError:
         figures: list[str] = []
     else:
-        figures = draw_all(out, traces)
+        with _FIGURES:
+            figures = draw_all(out, traces)
     results["figures"] = figures
     atomic_write_bytes(out / "report.md", render(results, figures).encode())

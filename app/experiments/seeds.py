@@ -9,7 +9,9 @@ claims.
 from __future__ import annotations
 
 import json
-from concurrent.futures import Executor
+import functools
+import threading
+from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Sequence
@@ -34,18 +36,39 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def run_seeds(out_dir: str | Path, plan: Plan, seeds: Sequence[int], executor: Executor, *,
-              progress: Progress | None = None) -> dict[int, dict[str, Any]]:
+              progress: Progress | None = None, at_once: int = 1) -> dict[int, dict[str, Any]]:
     """``run_reproduce`` once per root seed (``plan`` with that seed) into ``out_dir/seed_S``;
-    writes the claims table. Returns ``{seed: {"claims": [...], "seconds": s}}``. ``progress``
-    is ``run_reproduce``'s, its stage named ``"seed S: teachers"`` and so on."""
+    writes the claims table. Returns ``{seed: {"claims": [...], "seconds": s}}`` in the order of
+    ``seeds``.
+
+    ``at_once`` > 1 runs that many seeds' pipelines at the same time, all submitting to
+    ``executor`` (for a cluster with more workers than one seed's stages keep busy); each run's
+    numbers are the same either way. ``progress`` is ``run_reproduce``'s: one after another its
+    stages are named ``"seed S: teachers"`` and so on; at once, a single stage ``"seeds"``
+    counts the jobs of every run together."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tell = progress or (lambda _stage, _done, _total, _item: None)
-    by_seed: dict[int, dict[str, Any]] = {}
-    for seed in seeds:
-        results = run_reproduce(out / f"seed_{seed}", replace(plan, seed=seed), executor,
-                                progress=lambda stage, *rest, s=seed: tell(f"seed {s}: {stage}", *rest))
-        by_seed[seed] = {"claims": results["claims"], "seconds": results["seconds"]}
+
+    def run(seed: int, tell_seed: Progress) -> dict[str, Any]:
+        results = run_reproduce(out / f"seed_{seed}", replace(plan, seed=seed), executor, progress=tell_seed)
+        return {"claims": results["claims"], "seconds": results["seconds"]}
+
+    if at_once <= 1:
+        by_seed = {seed: run(seed, lambda stage, *rest, s=seed: tell(f"seed {s}: {stage}", *rest)) for seed in seeds}
+    else:
+        counts: dict[tuple[int, str], tuple[int, int]] = {}
+        lock = threading.Lock()
+
+        def tell_all(seed: int, stage: str, done: int, total: int, item: str) -> None:
+            with lock:
+                counts[seed, stage] = done, total
+                tell("seeds", sum(d for d, _ in counts.values()), sum(t for _, t in counts.values()),
+                     f"seed {seed}: {item}" if item else f"seed {seed}")
+
+        with ThreadPoolExecutor(at_once) as runner:
+            futures = {seed: runner.submit(run, seed, functools.partial(tell_all, seed)) for seed in seeds}
+            by_seed = {seed: futures[seed].result() for seed in seeds}
     claims = {seed: run["claims"] for seed, run in by_seed.items()}
     atomic_write_bytes(out / "seeds.md", (seeds_report(claims, plan) + "\n").encode())
     atomic_write_bytes(out / "seeds.json", (json.dumps({str(s): c for s, c in claims.items()}, indent=2) + "\n").encode())

@@ -30,18 +30,21 @@ def progress(total: int, desc: str, *, enabled: bool | None = None):
     """A tqdm progress bar on stderr, shown only when stderr is a terminal (or ``enabled``)."""
     from tqdm import tqdm
 
-    show = sys.stderr.isatty() if enabled is None else enabled
-    return tqdm(total=total, desc=desc, disable=not show, unit="step", unit_scale=True,
+    return tqdm(total=total, desc=desc, disable=not _shown(enabled), unit="step", unit_scale=True,
                 file=sys.stderr, leave=False)
+
+
+def _shown(enabled: bool | None) -> bool:
+    return sys.stderr.isatty() if enabled is None else enabled
 
 
 class StageBars:
     """One tqdm bar per stage of a run, on stderr and only when it is a terminal (or
     ``enabled``): call it as ``bars(stage, done, total, item)``; a new stage closes the last
-    stage's bar and opens its own. ``close()`` ends the last one."""
+    stage's bar and opens its own. ``close()``, or leaving a ``with`` block, ends the last one."""
 
     def __init__(self, *, enabled: bool | None = None):
-        self._show = sys.stderr.isatty() if enabled is None else enabled
+        self._show = _shown(enabled)
         self._stage: str | None = None
         self._bar = None
 
@@ -64,4 +67,10 @@ class StageBars:
         if self._bar is not None:
             self._bar.close()
         self._bar, self._stage = None, None
+
+    def __enter__(self) -> "StageBars":
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.close()
 

@@ -73,10 +73,8 @@ def run(args: argparse.Namespace) -> int:
 
     if seeds is not None:
         return _run_seeds(args, plan, seeds)
-    bars = _bars(args)
-    with open_executor(args.scheduler, args.workers) as executor:
+    with _bars(args) as bars, open_executor(args.scheduler, args.workers) as executor:
         results = run_reproduce(args.out, plan, executor, progress=bars)
-    bars.close()
     held = sum(c["required_held"] for c in results["claims"])
     lines = [f"wrote {args.out}/report.md, results.json and {len(results.get('figures', []))} figures "
              f"in {results['seconds']} s", f"claims meeting the requirement: {held}/{len(results['claims'])}"]
@@ -90,11 +88,9 @@ def run(args: argparse.Namespace) -> int:
 def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
     from app.experiments.seeds import against_no_collisions, pooled_counts, run_seeds
 
-    bars = _bars(args)
-    with open_executor(args.scheduler, args.workers) as executor:
+    with _bars(args) as bars, open_executor(args.scheduler, args.workers) as executor:
         by_seed = run_seeds(args.out, plan, seeds, executor, progress=bars,
                             at_once=len(seeds) if args.scheduler else 1)
-    bars.close()
     lines = [f"wrote {args.out}/seed_S for root seeds {', '.join(map(str, seeds))}, and {args.out}/seeds.md"]
     for seed, run in by_seed.items():
         held = sum(c["required_held"] for c in run["claims"])

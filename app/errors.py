@@ -7,9 +7,11 @@ class UsageError(ValueError):
     """A bad command-line argument or combination of arguments."""
 
 
-def check_option(option: str, check: Callable[..., Any], *args: Any, note: str = "") -> Any:
-    """``check(*args)``, its ValueError turned into a UsageError ``"OPTION: message NOTE"``."""
+def check_option(option: str, check: Callable[..., Any], *args: Any, note: str = "",
+                 error: type[Exception] = UsageError) -> Any:
+    """``check(*args)``, its ValueError turned into ``error("OPTION: message NOTE")`` (a
+    UsageError for the CLI; the lab passes its own LabError and names its controls)."""
     try:
         return check(*args)
     except ValueError as exc:
-        raise UsageError(f"{option}: {exc}{note}") from None
+        raise error(f"{option}: {exc}{note}") from None

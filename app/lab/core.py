@@ -31,6 +31,7 @@ import numpy as np
 
 from app.demo import check_labels
 from app.episode import run_generators
+from app.errors import check_option
 from app.experiments.plan import FULL
 from app.lab.jobs import Job, JobRunner
 from app.lab.store import LabStore, Recording, safe_name
@@ -725,19 +726,11 @@ class LabCore:
         if spec.extend_saturated:
             from app.recna import check_extend_from, check_extended_target
 
-            try:
-                check_extended_target(float(spec.extend_saturated))
-            except ValueError as exc:
-                raise LabError(f"hard turns fitted as: {exc} (0: off)") from None
-            try:
-                check_extend_from(float(spec.extend_from))
-            except ValueError as exc:
-                raise LabError(f"hard turns from: {exc}") from None
+            check_option("hard turns fitted as", check_extended_target, float(spec.extend_saturated),
+                         note=" (0: off)", error=LabError)
+            check_option("hard turns from", check_extend_from, float(spec.extend_from), error=LabError)
         recs = [self.recordings[r] for r in names]
-        try:
-            check_labels(spec.labels)
-        except ValueError as exc:
-            raise LabError(f"fit to: {exc}") from None
+        check_option("fit to", check_labels, spec.labels, error=LabError)
         unlabelled = [r.name for r in recs if spec.labels == "mean" and not r.meta.get("label_samples")]
         if unlabelled:
             raise LabError(f"{', '.join(unlabelled)}: recorded without noise-averaged labels "

@@ -2,7 +2,8 @@
 
 Conventions every subcommand follows:
 
-* bad input (files, arguments) prints one line ``recna <command>: error: <what, where>`` on
+* bad input (files, arguments; every file loader's error is a ``worlds.errors.BadFileError``)
+  prints one line ``recna <command>: error: <what, where>`` on
   stderr and exits with status 2, never a traceback;
 * ``--json`` prints one JSON object as the last line of stdout;
 * exit 0 on success.
@@ -17,6 +18,7 @@ import sys
 from types import ModuleType
 
 from app.errors import UsageError
+from worlds.errors import BadFileError
 
 import app.commands as _commands_pkg
 
@@ -55,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     module = by_name[args.command]
-    errors: tuple[type[BaseException], ...] = (UsageError, OSError) + tuple(getattr(module, "ERRORS", ()))
+    errors: tuple[type[BaseException], ...] = (UsageError, BadFileError, OSError) + tuple(getattr(module, "ERRORS", ()))
     try:
         return int(module.run(args) or 0)
     except errors as exc:

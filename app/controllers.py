@@ -16,12 +16,13 @@ import numpy as np
 from sim import Controller
 from teacher import TEACHER_FORMAT, load_teacher, reflex_only
 from teacher.npzfile import read_meta
+from worlds.errors import BadFileError
 
 #: A loader gets the file's path, its decoded meta, and the controller's generator.
 ControllerLoader = Callable[[Path, dict, np.random.Generator], Controller]
 
 
-class ControllerFileError(ValueError):
+class ControllerFileError(BadFileError):
     """A controller spec that is neither ``reflex`` nor a known controller file (one line)."""
 
 

@@ -48,6 +48,7 @@ from app.episode import run_episode
 from sim import NO_EVENTS, Controller, Simulator
 from teacher.npzfile import read_npz, write_npz
 from worlds import World, dumps_world
+from worlds.errors import BadFileError
 
 DEMO_FORMAT = "recna-demo"
 DEMO_VERSION = 1
@@ -63,7 +64,7 @@ def check_labels(kind: str) -> None:
         raise ValueError(f"labels must be one of {', '.join(LABELS)}, got {kind!r}")
 
 
-class DemoFileError(ValueError):
+class DemoFileError(BadFileError):
     """A demonstration file is missing, corrupt, truncated, foreign or inconsistent (one line)."""
 
 

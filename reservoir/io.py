@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from worlds import limits
+from worlds.bounded import loads_json, read_npz_arrays
+from worlds.errors import BadFileError
+from worlds.fileio import atomic_savez
 
 FORMAT_TAG = "recna-esn"
 FORMAT_VERSION = 1
@@ -25,16 +28,7 @@ REQUIRED_META = ("format", "version", "input_dim", "size", "pools", "spectral_ra
                  "seed", "index", "scalar_output")
 
 
-def _new_file_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-_FILE_MODE = _new_file_mode()  # what open() gives a new file (a NamedTemporaryFile is 0o600)
-
-
-class ReservoirFileError(ValueError):
+class ReservoirFileError(BadFileError):
     """A file that is not a valid reservoir model; the message names the file and the problem."""
 
     def __init__(self, path: str | os.PathLike, problem: str) -> None:
@@ -48,25 +42,9 @@ def write_model(path: str | os.PathLike, arrays: dict[str, np.ndarray], meta: di
 
     The file is written exactly at ``path`` (no ``.npz`` suffix is added).
     """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
     payload = {key: np.ascontiguousarray(arrays[key], dtype=np.float64) for key in ARRAY_KEYS}
     payload["meta"] = np.array(json.dumps(meta, sort_keys=True))
-    handle = tempfile.NamedTemporaryFile(dir=folder, prefix=f".{path.name}.", suffix=".tmp", delete=False)
-    try:
-        with handle:
-            np.savez(handle, **payload)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(handle.name, _FILE_MODE)
-        os.replace(handle.name, path)
-    except BaseException:
-        try:
-            os.unlink(handle.name)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
+    return atomic_savez(path, **payload)
 
 
 def read_model(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -81,39 +59,22 @@ def read_model(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict[str
         an unsupported version, or arrays whose shapes or values do not fit together.
     """
     path = os.fspath(path)
-    if not os.path.exists(path):
+    if not os.path.lexists(path):
         raise FileNotFoundError(2, "No such file or directory", path)
-    with open(path, "rb") as f:
-        if f.read(4) != b"PK\x03\x04":
-            raise ReservoirFileError(path, "not an .npz file (no zip archive header)")
-    try:
-        loaded = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise ReservoirFileError(path, f"not a readable .npz file ({exc})") from None
-    if not isinstance(loaded, np.lib.npyio.NpzFile):
-        raise ReservoirFileError(path, "not an .npz archive (a single .npy array)")
-    with loaded:
-        missing = [key for key in (*ARRAY_KEYS, "meta") if key not in loaded.files]
-        if missing:
-            raise ReservoirFileError(path, f"not a reservoir model: missing {', '.join(missing)}")
-        raw = {}
-        for key in (*ARRAY_KEYS, "meta"):
-            try:
-                raw[key] = loaded[key]
-            except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-                raise ReservoirFileError(path, f"damaged archive: cannot read {key} ({exc})") from None
+    loaded = read_npz_arrays(path, lambda problem: ReservoirFileError(path, problem))
+    missing = [key for key in (*ARRAY_KEYS, "meta") if key not in loaded]
+    if missing:
+        raise ReservoirFileError(path, f"not a reservoir model: missing {', '.join(missing)}")
+    raw = {key: loaded[key] for key in (*ARRAY_KEYS, "meta")}
     meta = _parse_meta(path, raw.pop("meta"))
     arrays = _check_arrays(path, raw, meta)
     return arrays, meta
 
 
 def _parse_meta(path: str, value: np.ndarray) -> dict[str, Any]:
-    if value.shape != () or value.dtype.kind != "U":
+    if value.shape != () or value.dtype.kind != "U" or value.dtype.itemsize // 4 > limits.MAX_META_CHARS:
         raise ReservoirFileError(path, "meta must be a JSON string")
-    try:
-        meta = json.loads(str(value))
-    except json.JSONDecodeError as exc:
-        raise ReservoirFileError(path, f"meta is not valid JSON ({exc.msg} at position {exc.pos})") from None
+    meta = loads_json(str(value), lambda problem: ReservoirFileError(path, f"meta is not valid JSON ({problem})"))
     if not isinstance(meta, dict):
         raise ReservoirFileError(path, "meta must be a JSON object")
     if meta.get("format") != FORMAT_TAG:

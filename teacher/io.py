@@ -19,12 +19,13 @@ import numpy as np
 from teacher.inasy import Inasy
 from teacher.npzfile import read_npz, write_npz
 from teacher.params import InasyParams
+from worlds.errors import BadFileError
 
 TEACHER_FORMAT = "recna-teacher"
 TEACHER_VERSION = 1
 
 
-class TeacherFileError(ValueError):
+class TeacherFileError(BadFileError):
     """A teacher file is missing, corrupt, truncated, foreign or inconsistent (one-line message)."""
 
 

@@ -118,7 +118,7 @@ def test_truncated_file(model_path):
     data = open(model_path, "rb").read()
     with open(model_path, "wb") as handle:
         handle.write(data[: len(data) // 2])
-    expect_error(model_path, "not a readable .npz")
+    expect_error(model_path, "not a valid .npz file")
 
 
 def test_random_bytes(tmp_path):
@@ -154,7 +154,7 @@ def test_damaged_member(model_path):
     with open(model_path, "r+b") as handle:
         handle.seek(info.header_offset + 30 + len(info.filename) + 20)
         handle.write(b"\xff" * 64)
-    expect_error(model_path, "damaged archive")
+    expect_error(model_path, "not a valid .npz file|truncated or forged")
 
 
 def test_missing_key(model_path):

@@ -1,7 +1,13 @@
-"""The one error type for a bad world."""
+"""The error types for bad input files."""
 
 
-class WorldError(ValueError):
+class BadFileError(ValueError):
+    """A file that is refused: missing, not a regular file, over a limit, corrupt, foreign or
+    inconsistent. Every loader's error (worlds, teachers, demonstrations, models, controllers)
+    is one, so a command reports any of them the same way: one line, exit status 2."""
+
+
+class WorldError(BadFileError):
     """A world file or world data is invalid.
 
     The message always reads ``<source>: <place>: <problem>``, e.g.

@@ -13,12 +13,14 @@ import os
 from pathlib import Path
 from typing import Any
 
+from worlds import limits
+from worlds.bounded import nesting_over, nesting_problem, over_size, read_regular
 from worlds.errors import WorldError
 from worlds.fileio import atomic_write_bytes
 from worlds.model import KINDS, SCHEMA, TARGET_KIND, VERSION, Entity, World, tupleify
 from worlds.validate import check_world
 
-MAX_FILE_BYTES = 2 * 1024 * 1024
+MAX_FILE_BYTES = limits.MAX_WORLD_BYTES  # the name this module has always exported
 BUILTIN_DIR = Path(__file__).resolve().parent / "builtin"
 BUILTIN_NAMES = ("E1", "E2", "E3", "E4")
 
@@ -33,6 +35,7 @@ _RESPAWN_WORDS = ("all-captured", "never")
 class _Parser:
     def __init__(self, source: str):
         self.source = source
+        self.vertices = 0
 
     def fail(self, place: str, problem: str) -> WorldError:
         return WorldError(self.source, place, problem)
@@ -70,12 +73,17 @@ class _Parser:
         return tuple(self.number(v, f"{place}[{i}]") for i, v in enumerate(value))
 
     def ring(self, value: Any, place: str) -> None:
+        if isinstance(value, list) and len(value) - 1 + self.vertices > limits.MAX_VERTICES:
+            raise self.fail(place, f"the world's solids have more than {limits.MAX_VERTICES} vertices in all (the limit)")
         if not isinstance(value, list) or len(value) < 4:
             raise self.fail(place, "a polygon ring needs at least 4 positions (closed: the last equals the first)")
         for i, pos in enumerate(value):
             self.numbers(pos, f"{place}[{i}]", 2)
         if value[0] != value[-1]:
             raise self.fail(place, "polygon ring is not closed (the last position must equal the first)")
+        self.vertices += len(value) - 1
+        if self.vertices > limits.MAX_VERTICES:
+            raise self.fail(place, f"the world's solids have more than {limits.MAX_VERTICES} vertices in all (the limit)")
 
     def polygon_rings(self, value: Any, place: str) -> None:
         if not isinstance(value, list) or not value:
@@ -149,6 +157,9 @@ class _Parser:
         bounds = self.numbers(doc["bounds"], "bounds", 4)
         if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
             raise self.fail("bounds", f"expected [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax, got {list(bounds)}")
+        side = max(bounds[2] - bounds[0], bounds[3] - bounds[1])
+        if side > limits.MAX_WORLD_SIDE:
+            raise self.fail("bounds", f"a side of {side:g} d.u., over the limit of {limits.MAX_WORLD_SIDE:g}")
         start = self.keys(doc["start"], "start", _START_KEYS, _START_KEYS)
         pose = self.numbers(start["pose"], "start.pose", 3)
         respawn = "all-captured"
@@ -159,6 +170,11 @@ class _Parser:
         entities = doc.get("entities", [])
         if not isinstance(entities, list):
             raise self.fail("entities", f"expected a list, got {_type_name(entities)}")
+        if len(entities) > limits.MAX_ENTITIES:
+            raise self.fail("entities", f"{len(entities)} entities, over the limit of {limits.MAX_ENTITIES}")
+        n_targets = sum(isinstance(e, dict) and e.get("kind") == TARGET_KIND for e in entities)
+        if n_targets > limits.MAX_TARGETS:
+            raise self.fail("entities", f"{n_targets} targets, over the limit of {limits.MAX_TARGETS}")
         parsed = tuple(self.entity(e, f"entities[{i}]") for i, e in enumerate(entities))
         world = World(name=name, description=description, bounds=bounds, start_pose=pose,
                       respawn=respawn, entities=parsed, source=self.source)
@@ -209,20 +225,23 @@ def parse_world(doc: Any, source: str = "<memory>") -> World:
 
 
 def loads_world(text: str | bytes, source: str = "<memory>") -> World:
-    """Parse and validate a world from JSON text."""
+    """Parse and validate a world from JSON text (within ``worlds.limits``)."""
     size = len(text) if isinstance(text, bytes) else len(text.encode("utf-8"))
-    if size > MAX_FILE_BYTES:
-        raise WorldError(source, "", f"file is {size} bytes, over the {MAX_FILE_BYTES} byte (2 MB) limit")
+    if size > limits.MAX_WORLD_BYTES:
+        raise WorldError(source, "", over_size(size, limits.MAX_WORLD_BYTES))
     if isinstance(text, bytes):
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise WorldError(source, "", f"not UTF-8 text (byte {exc.start})") from None
+    where = nesting_over(text)
+    if where is not None:
+        raise WorldError(source, *nesting_problem(where))
     try:
         doc = json.loads(text, parse_constant=_read_constant, object_pairs_hook=_no_duplicates)
     except json.JSONDecodeError as exc:
         raise WorldError(source, f"line {exc.lineno} column {exc.colno}", f"malformed JSON: {exc.msg}") from None
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:
         raise WorldError(source, "", f"malformed JSON: {exc}") from None
     return parse_world(doc, source)
 
@@ -235,23 +254,18 @@ def resolve_world_path(name_or_path: str | os.PathLike) -> Path:
 
 
 def load_world(name_or_path: str | os.PathLike) -> World:
-    """Load a built-in world (``"E1"`` .. ``"E4"``) or a world file."""
+    """Load a built-in world (``"E1"`` .. ``"E4"``) or a world file: a regular file of at most
+    ``MAX_WORLD_BYTES``, read through :func:`worlds.bounded.read_regular`."""
     path = resolve_world_path(name_or_path)
-    source = str(name_or_path) if str(name_or_path).upper() in BUILTIN_NAMES else str(path)
-    try:
-        size = path.stat().st_size
-    except FileNotFoundError:
-        raise WorldError(source, "", "no such file (built-in worlds are E1, E2, E3, E4)") from None
-    except OSError as exc:
-        raise WorldError(source, "", exc.strerror or str(exc)) from None
-    if path.is_dir():
-        raise WorldError(source, "", "is a folder, not a world file")
-    if size > MAX_FILE_BYTES:
-        raise WorldError(source, "", f"file is {size} bytes, over the {MAX_FILE_BYTES} byte (2 MB) limit")
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise WorldError(source, "", exc.strerror or str(exc)) from None
+    builtin = str(name_or_path).upper() in BUILTIN_NAMES and path.parent == BUILTIN_DIR
+    source = str(name_or_path) if builtin else str(path)
+
+    def fail(problem: str) -> WorldError:
+        if problem == "no such file":
+            problem = "no such file (built-in worlds are E1, E2, E3, E4)"
+        return WorldError(source, "", problem)
+
+    data = read_regular(path, limits.MAX_WORLD_BYTES, fail)
     return loads_world(data, source)
 
 

@@ -33,6 +33,8 @@ from app.demo import check_labels
 from app.errors import UsageError
 from app.experiments.trials import fit_and_test, model_config
 from app.recna import check_extend_from, check_extended_target
+from worlds import limits
+from worlds.bounded import loads_json, read_regular
 from worlds.fileio import atomic_write_bytes
 
 CONFIG_KEYS = ("config", "size", "pools", "spectral_radius", "input_scaling", "bias_scaling", "form",
@@ -42,15 +44,26 @@ TEST_KEYS = ("world", "steps", "seed", "drift_std")
 
 
 def load_spec(path: str | Path) -> dict[str, Any]:
+    """Read a JSON or TOML spec (a regular file within ``worlds.limits.MAX_TEXT_BYTES``) and validate it."""
     path = Path(path)
+
+    def fail(problem: str) -> UsageError:
+        return UsageError(f"{path}: cannot read the sweep spec: {problem}")
+
+    data = read_regular(path, limits.MAX_TEXT_BYTES, fail)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot read the sweep spec: {exc.strerror or exc}") from None
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise fail(f"not UTF-8 text (byte {exc.start})") from None
+    if path.suffix != ".toml":
+        return validate_spec(loads_json(text, lambda problem: UsageError(f"{path}: malformed sweep spec: {problem}")),
+                             str(path))
     try:
-        spec = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
+        spec = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise UsageError(f"{path}: malformed sweep spec: {exc}") from None
+    except RecursionError:
+        raise UsageError(f"{path}: malformed sweep spec: nested too deeply") from None
     return validate_spec(spec, str(path))
 
 

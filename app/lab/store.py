@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from worlds import limits
+from worlds.bounded import loads_json, read_regular
 from worlds.fileio import atomic_write_bytes
 
 DEFAULT_DIR = Path(os.environ.get("XDG_DATA_HOME", Path.home() / ".local" / "share")) / "recna-lab"
@@ -120,8 +122,8 @@ class LabStore:
             side = path.with_suffix(".json")
             if side.exists():
                 try:
-                    notes = json.loads(side.read_text("utf-8"))
-                except (OSError, ValueError):
+                    notes = loads_json(read_regular(side, limits.MAX_TEXT_BYTES, ValueError).decode("utf-8"), ValueError)
+                except ValueError:
                     notes = {}
             out.append((path.stem, esn, notes))
         return out

@@ -1,0 +1,47 @@
+"""The limits every file read by RECNA Lab is held to, stated once.
+
+A file over a limit is refused before it costs more than the limit: sizes are checked from the
+file system and from headers (a zip entry's size, an ``.npy`` header's shape and dtype) before
+any data is read, and only regular files are read at all (``worlds.bounded``). Each refusal is
+one line naming the file, the place and the limit. ``worlds/SCHEMA.md`` and the README list
+them; tests lower them (the checks read this module's attributes at call time).
+"""
+
+MIB = 1024 * 1024
+GIB = 1024 * MIB
+
+#: The largest world file (bytes). A world is hand-written or drawn; 2 MB is thousands of polygons.
+MAX_WORLD_BYTES = 2 * MIB
+#: The deepest nesting of objects and lists in any JSON document read (a world is 8 deep).
+MAX_JSON_DEPTH = 32
+#: The most entities (walls, obstacles, targets) in one world.
+MAX_ENTITIES = 5_000
+#: The most targets in one world (every step checks each target's capture zone).
+MAX_TARGETS = 256
+#: The most polygon vertices over all solids of a world, holes and MultiPolygon parts included
+#: (a closed ring of n positions has n - 1 vertices; the outer wall's 4 are not counted). This is
+#: the number of wall segments the ray cast indexes.
+MAX_VERTICES = 20_000
+#: The longest side of a world's bounds (d.u.); E3 is 2,000 wide. Bounds the coverage raster.
+MAX_WORLD_SIDE = 20_000.0
+
+#: The largest ``.npz`` file (teachers, demonstrations, models, trajectories).
+MAX_NPZ_BYTES = 2 * GIB
+#: The largest array any ``.npz`` entry may declare in its header (bytes of data).
+MAX_ARRAY_BYTES = 1 * GIB
+#: The most entries in one ``.npz`` archive.
+MAX_NPZ_ENTRIES = 64
+#: The longest JSON ``meta`` string of an ``.npz`` file (characters).
+MAX_META_CHARS = 1_000_000
+
+#: The largest other text file read (sweep specs, the lab's model notes).
+MAX_TEXT_BYTES = 1 * MIB
+
+
+def size_text(n: float) -> str:
+    """``2 MB``, ``1 GB``, ``512 KB`` or ``100 bytes`` (binary units, as the docs write them)."""
+    for unit, size in (("GB", GIB), ("MB", MIB), ("KB", 1024)):
+        if n >= size:
+            value = n / size
+            return f"{value:.0f} {unit}" if value == int(value) else f"{value:.1f} {unit}"
+    return f"{int(n)} bytes"

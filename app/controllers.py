@@ -34,13 +34,16 @@ def _load_recna(path: Path, meta: dict, rng: np.random.Generator) -> Controller:
     from app.recna import RecnaController
     from reservoir import ESN
 
+    from app.behaviours.context import ContextError, model_behaviours
+
     esn = ESN.load(path)
     if esn.output_dim is None:
         raise ControllerFileError(f"{path}: the reservoir model has no trained readout (fit it first)")
-    if esn.input_dim != 34:
-        raise ControllerFileError(f"{path}: a RECNA model needs 34 inputs (17 distances, 17 colours), "
-                                  f"this one has {esn.input_dim}")
-    return RecnaController(esn, name=f"RECNA ({path.name})", rng=rng)
+    try:
+        behaviours, scale = model_behaviours(esn, str(path))
+    except ContextError as exc:
+        raise ControllerFileError(str(exc)) from None
+    return RecnaController(esn, name=f"RECNA ({path.name})", rng=rng, behaviours=behaviours, context_scale=scale)
 
 
 LOADERS: dict[str, ControllerLoader] = {

@@ -1,6 +1,6 @@
 """Demonstrations: a run of a frozen teacher, recorded for imitation learning.
 
-File format ``recna-demo`` version 1 (an ``.npz``, no pickle; see ``docs/teacher.md``):
+File format ``recna-demo`` version 2 (an ``.npz``, no pickle; see ``docs/teacher.md``):
 
 * ``inputs`` (T, 34) float32: the 17 distances then the 17 colours the teacher acted on at step t
   (``Observation.as_input()``, sensor noise included);
@@ -12,7 +12,9 @@ File format ``recna-demo`` version 1 (an ``.npz``, no pickle; see ``docs/teacher
   step t with the same events (the sensor noise averaged out of the label; see below);
 * ``meta``: a JSON string (format, format_version, world, world_sha256, seed, teacher,
   teacher_sha256, teacher_steps_learned, driver, driver_sha256, label_samples, robot, steps,
-  requested_steps, chunk, complete).
+  requested_steps, chunk, complete, and ``behaviour``: the name of the behaviour demonstrated,
+  ``app.behaviours``, or null when not named). Version 1 files, which lack ``behaviour``, load
+  with it null.
 
 A demonstration normally records the teacher driving. With a ``driver`` (data aggregation, as in
 DAgger) another controller, e.g. a fitted reservoir, moves the robot while the frozen teacher is
@@ -51,7 +53,9 @@ from worlds import World, dumps_world
 from worlds.errors import BadFileError
 
 DEMO_FORMAT = "recna-demo"
-DEMO_VERSION = 1
+DEMO_VERSION = 2
+#: The versions this program reads: 1 has no ``behaviour`` field (read as null).
+READABLE_VERSIONS = (1, 2)
 DEMO_KEYS = ("inputs", "turn", "pose", "collision", "capture")
 OPTIONAL_KEYS = ("turn_mean",)
 #: What a fit can be trained to imitate: the commands, or their noise-averaged means.
@@ -93,6 +97,11 @@ class Demo:
         return self.turn_mean
 
     @property
+    def behaviour(self) -> str | None:
+        """The canonical name of the behaviour demonstrated (``app.behaviours``), or None."""
+        return self.meta.get("behaviour")
+
+    @property
     def steps(self) -> int:
         return int(self.turn.shape[0])
 
@@ -119,7 +128,7 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
                 chunk: int = 5000, progress: Callable[[int], None] | None = None,
                 should_stop: Callable[[], bool] | None = None,
                 driver: Controller | None = None, label_samples: int = 0,
-                label_rng: np.random.Generator | None = None) -> Path:
+                label_rng: np.random.Generator | None = None, behaviour: str | None = None) -> Path:
     """Run the frozen ``teacher`` for ``steps`` steps and save the demonstration to ``out_path``.
 
     Args:
@@ -133,7 +142,8 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
             with fewer steps).
         label_samples: K > 0 also records ``turn_mean``, the teacher's mean command over K
             sensings of each step's pose drawn from ``label_rng`` (module docstring). The
-            teacher must have ``mean_turn`` (INASY does).
+            teacher must have ``mean_turn`` (INASY and the wall follower do).
+        behaviour: the name of the behaviour the teacher demonstrates (stored canonical).
 
     Returns:
         The path written.
@@ -147,6 +157,11 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
     if label_samples and label_rng is None:
         raise ValueError("label_samples needs a label_rng")
     from app.compare import MeanCommand, TeacherShadow
+
+    if behaviour is not None:
+        from app.behaviours import parse_behaviour
+
+        behaviour = parse_behaviour(behaviour).name
 
     mean = MeanCommand(teacher, sim, label_samples, label_rng) if label_samples else None
     n = sim.params.n_sensors
@@ -190,7 +205,7 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
             "teacher_steps_learned": getattr(teacher, "steps_learned", None),
             "driver": None if driver is None else getattr(driver, "name", type(driver).__name__),
             "driver_sha256": None if driver is None else getattr(driver, "source_sha256", None),
-            "label_samples": int(label_samples),
+            "label_samples": int(label_samples), "behaviour": behaviour,
             "robot": sim.params.to_dict(), "requested_steps": int(steps), "chunk": int(chunk)}
     meta.update(meta_extra or {})
     out_path = Path(out_path)
@@ -254,9 +269,11 @@ def load_demo(path: str | os.PathLike) -> Demo:
     arrays, meta = read_npz(path, DemoFileError)
     if meta.get("format") != DEMO_FORMAT:
         raise DemoFileError(f"{name}: not a demonstration file (format {meta.get('format')!r}, expected {DEMO_FORMAT!r})")
-    if meta.get("format_version") != DEMO_VERSION:
-        raise DemoFileError(f"{name}: unsupported demonstration format version {meta.get('format_version')!r} "
-                            f"(this program reads version {DEMO_VERSION})")
+    version = meta.get("format_version")
+    if version not in READABLE_VERSIONS or isinstance(version, bool):
+        raise DemoFileError(f"{name}: unsupported demonstration format version {version!r} "
+                            f"(this program reads versions {', '.join(map(str, READABLE_VERSIONS))})")
+    meta = {**meta, "behaviour": _checked_behaviour(name, meta.get("behaviour") if version >= 2 else None)}
     missing = [k for k in DEMO_KEYS if k not in arrays]
     extra = sorted(set(arrays) - set(DEMO_KEYS) - set(OPTIONAL_KEYS))
     if missing or extra:
@@ -289,9 +306,22 @@ def load_demo(path: str | os.PathLike) -> Demo:
                 capture=arrays["capture"], meta=meta, turn_mean=arrays.get("turn_mean"), path=name)
 
 
+def _checked_behaviour(name: str, behaviour) -> str | None:
+    if behaviour is None:
+        return None
+    from app.behaviours import parse_behaviour
+
+    try:
+        if not isinstance(behaviour, str):
+            raise ValueError(f"must be a name, got {behaviour!r}")
+        return parse_behaviour(behaviour).name
+    except ValueError as exc:
+        raise DemoFileError(f"{name}: meta 'behaviour': {exc}") from None
+
+
 def describe(demo: Demo) -> str:
     m = demo.meta
-    return (f"{demo.steps:,} steps in {m.get('world')} (seed {m.get('seed')}), "
+    return ((f"{demo.behaviour}: " if demo.behaviour else "") + f"{demo.steps:,} steps in {m.get('world')} (seed {m.get('seed')}), "
             f"{int(demo.collision.sum())} collisions, {int(demo.capture.sum())} capture steps, "
             f"{'complete' if demo.complete else 'incomplete'}"
             + (f", driven by {m['driver']} and labelled by the teacher" if m.get("driver") else "")

@@ -1,8 +1,9 @@
-"""RECNA: an echo state network that drives the robot (34 sensor inputs -> one turn)."""
+"""RECNA: an echo state network that drives the robot (34 sensor inputs, and a context -> one turn)."""
 
 from __future__ import annotations
 
 import math
+from typing import Sequence
 
 import numpy as np
 
@@ -23,16 +24,30 @@ class RecnaController:
     ``std``) added to the turn before clipping, like the teacher's wander. A deterministic
     student cannot imitate the teacher's random drift (the regression averages it away), and
     without it the student can settle into a loop that never passes some targets.
+
+    A model of several behaviours (``behaviours``, the names of its context columns, as in
+    ``app.behaviours.context``) takes the context after the sensors: ``u = [distances, colours,
+    context]``. It starts with the first behaviour; :meth:`set_behaviour` switches it for every
+    later step (the reservoir state is kept, so it moves to the new behaviour from where it is).
     """
 
     def __init__(self, esn, *, name: str = "RECNA", max_turn: float = 15.0,
                  drift_std_deg: float = 0.0, drift_tau: float = 50.0,
-                 rng: np.random.Generator | None = None):
+                 rng: np.random.Generator | None = None, behaviours: Sequence[str] = (),
+                 context_scale: float = 1.0):
         self.esn = esn
         self.name = name
         self.max_turn = float(max_turn)
+        self.behaviours = list(behaviours)
+        self.context_scale = float(context_scale)
         self._u = np.zeros(esn.input_dim, dtype=esn.dtype)
-        self._n = esn.input_dim // 2
+        self._n = (esn.input_dim - len(self.behaviours)) // 2
+        if 2 * self._n + len(self.behaviours) != esn.input_dim:
+            raise ValueError(f"{esn.input_dim} inputs do not split into two sensor halves and "
+                             f"{len(self.behaviours)} context columns")
+        self.behaviour: str | None = None
+        if self.behaviours:
+            self.set_behaviour(self.behaviours[0])
         if drift_tau < 1:
             raise ValueError(f"drift_tau must be at least 1 step, got {drift_tau}")
         self.drift_std_deg = float(drift_std_deg)
@@ -42,14 +57,24 @@ class RecnaController:
         self._xi = np.empty(0)
         self._next = 0
 
+    def set_behaviour(self, name: str) -> None:
+        """Drive with behaviour ``name`` from the next step on (ContextError if the model lacks it)."""
+        from app.behaviours.context import ContextError, context_vector
+
+        if not self.behaviours:
+            raise ContextError(f"{self.name} was fitted without behaviours; it has none to choose")
+        self._u[2 * self._n:] = context_vector(self.behaviours, name, self.context_scale)
+        self.behaviour = self.behaviours[int(np.argmax(self._u[2 * self._n:]))]
+
     def reset(self) -> None:
         self.esn.reset()
         self._drift = 0.0
 
     def act(self, observation: Observation, events: Events) -> float:
         u = self._u
-        u[: self._n] = observation.distance
-        u[self._n:] = observation.colour
+        n = self._n
+        u[:n] = observation.distance
+        u[n:2 * n] = observation.colour
         y = self.esn.step(u)
         turn = float(y) if np.ndim(y) == 0 else float(y[0])
         if self.drift_std_deg > 0:

@@ -96,6 +96,9 @@ class ESN:
         self.b_out: np.ndarray | None = None
         self.training_nmse: float | None = None
         self.training: dict[str, Any] = {}
+        #: JSON-compatible data of the application, saved and loaded with the model (e.g. what
+        #: extra input columns mean); the library itself never reads it.
+        self.annotations: dict[str, Any] = {}
         self._scalar_output = True
         dtype = np.dtype(config.dtype)
         n, d = self.size, self.input_dim
@@ -269,20 +272,64 @@ class ESN:
             as :attr:`training_nmse`, with the full record in :attr:`training`.
         """
         sequences, scalar_output = self._check_sequences(inputs, targets, washout)
-        if not (isinstance(ridge, (int, float)) and math.isfinite(ridge) and ridge >= 0):
-            raise ValueError(f"ridge must be a finite number >= 0, got {ridge!r}")
+        _check_ridge(ridge)
+        noise_rng = np.random.default_rng(component_sequences(network_seed_sequence(self.seed, self.index))["noise"])
+        digest = hashlib.sha256()
+        accumulator = self._accumulate(sequences, washout=washout, state_noise=state_noise, noise_rng=noise_rng,
+                                       progress=progress, chunk_steps=chunk_steps, digest=digest)
+        self._solve(accumulator, ridge, scalar_output=scalar_output, record={
+            "washout": int(washout), "state_noise": float(state_noise), "training_sequences": len(sequences),
+            "training_data_sha256": digest.hexdigest()})
+        if progress is not None:
+            progress(1.0)
+        return self.training_nmse
+
+    def statistics(self, inputs: np.ndarray | Sequence[tuple[np.ndarray, np.ndarray]],
+                   targets: np.ndarray | None = None, *, washout: int = DEFAULT_WASHOUT,
+                   state_noise: float = DEFAULT_STATE_NOISE, noise_rng: np.random.Generator | None = None,
+                   chunk_steps: int = CHUNK_STEPS) -> RidgeAccumulator:
+        """The ridge statistics :meth:`fit` solves, for one sequence or a list of (U, Y) pairs.
+
+        Harvests the states as :meth:`fit` does (each sequence from x = 0, its own washout, the
+        state noise of variance ``state_noise`` drawn from ``noise_rng``; without one, from the
+        network's own noise generator restarted, as in :meth:`fit`) and returns the
+        :class:`RidgeAccumulator` of (state, target) pairs after washout; the readout is not
+        changed. Accumulators of several calls add up (:meth:`RidgeAccumulator.merged`), so the
+        readouts of many subsets of some sequences cost one harvest of each sequence;
+        :meth:`fit_statistics` solves one.
+        """
+        sequences, _ = self._check_sequences(inputs, targets, washout)
+        if noise_rng is None:
+            noise_rng = np.random.default_rng(component_sequences(network_seed_sequence(self.seed, self.index))["noise"])
+        return self._accumulate(sequences, washout=washout, state_noise=state_noise, noise_rng=noise_rng,
+                                chunk_steps=chunk_steps)
+
+    def fit_statistics(self, accumulator: RidgeAccumulator, *, ridge: float = DEFAULT_RIDGE,
+                       scalar_output: bool = True) -> float:
+        """Set the readout to the ridge solution of ``accumulator`` (from :meth:`statistics`);
+        return its NMSE on the accumulated samples (also :attr:`training_nmse`).
+
+        ``scalar_output`` (with one output column) makes :meth:`step` return a float, as 1-D
+        targets do in :meth:`fit`.
+        """
+        if not isinstance(accumulator, RidgeAccumulator) or accumulator.n_features != self.size:
+            raise ValueError(f"accumulator must be a RidgeAccumulator over {self.size} features")
+        _check_ridge(ridge)
+        self._solve(accumulator, ridge, scalar_output=scalar_output, record={})
+        return self.training_nmse
+
+    def _accumulate(self, sequences, *, washout: int, state_noise: float, noise_rng: np.random.Generator,
+                    chunk_steps: int, progress: Progress | None = None, digest=None) -> RidgeAccumulator:
         if not (isinstance(state_noise, (int, float)) and math.isfinite(state_noise) and state_noise >= 0):
             raise ValueError(f"state_noise (a variance) must be a finite number >= 0, got {state_noise!r}")
-        n_outputs = sequences[0][1].shape[1]
-        accumulator = RidgeAccumulator(self.size, n_outputs)
-        digest = hashlib.sha256()
-        noise_rng = np.random.default_rng(component_sequences(network_seed_sequence(self.seed, self.index))["noise"])
+        accumulator = RidgeAccumulator(self.size, sequences[0][1].shape[1])
         total_steps = sum(U.shape[0] for U, _ in sequences)
         done = 0
         if progress is not None:
             progress(0.0)
         for U, Y in sequences:
-            _update_digest(digest, U, Y)
+            if digest is not None:
+                _update_digest(digest, U, Y)
             for start, block in self._harvest(U, chunk_steps=chunk_steps, noise_rng=noise_rng,
                                               noise_std=math.sqrt(state_noise)):
                 stop = start + block.shape[0]
@@ -292,19 +339,15 @@ class ESN:
                 done += block.shape[0]
                 if progress is not None:
                     progress(0.95 * done / total_steps)
+        return accumulator
+
+    def _solve(self, accumulator: RidgeAccumulator, ridge: float, *, scalar_output: bool, record: dict) -> None:
         W_out, b_out = accumulator.solve(float(ridge))
         per_output = accumulator.nmse(W_out, b_out)
         self._set_readout(W_out, b_out, scalar_output=scalar_output)
         self.training_nmse = float(np.mean(per_output))
-        self.training = {
-            "washout": int(washout), "ridge": float(ridge), "state_noise": float(state_noise),
-            "training_steps": int(accumulator.count), "training_sequences": len(sequences),
-            "training_nmse": self.training_nmse, "training_nmse_per_output": per_output.tolist(),
-            "training_data_sha256": digest.hexdigest(),
-        }
-        if progress is not None:
-            progress(1.0)
-        return self.training_nmse
+        self.training = {**record, "ridge": float(ridge), "training_steps": int(accumulator.count),
+                         "training_nmse": self.training_nmse, "training_nmse_per_output": per_output.tolist()}
 
     def _set_readout(self, W_out: np.ndarray, b_out: np.ndarray, *, scalar_output: bool) -> None:
         self.W_out = np.asarray(W_out, dtype=np.float64)
@@ -421,6 +464,8 @@ class ESN:
             raise RuntimeError("save() needs a trained readout: call fit() first")
         meta = {"format": FORMAT_TAG, "version": FORMAT_VERSION, **self.config.to_dict(),
                 "seed": self.seed, "index": self.index, "scalar_output": self._scalar_output, **self.training}
+        if self.annotations:
+            meta["annotations"] = self.annotations
         write_model(path, {"W": self.W, "W_in": self.W_in, "b": self.b, "leak": self.leak,
                            "W_out": self.W_out, "b_out": self.b_out}, meta)
 
@@ -443,9 +488,18 @@ class ESN:
                                                    "training_sequences", "training_nmse",
                                                    "training_nmse_per_output", "training_data_sha256")
                         if key in meta}
+        annotations = meta.get("annotations", {})
+        if not isinstance(annotations, dict):
+            raise ReservoirFileError(path, "meta annotations must be a JSON object")
+        esn.annotations = annotations
         nmse_value = esn.training.get("training_nmse")
         esn.training_nmse = float(nmse_value) if isinstance(nmse_value, (int, float)) else None
         return esn
+
+
+def _check_ridge(ridge) -> None:
+    if not (isinstance(ridge, (int, float)) and math.isfinite(ridge) and ridge >= 0):
+        raise ValueError(f"ridge must be a finite number >= 0, got {ridge!r}")
 
 
 def _update_digest(digest, U: np.ndarray, Y: np.ndarray, rows: int = 16384) -> None:

@@ -14,6 +14,7 @@ positive-definite system of size N + 1 (``scipy.linalg.solve(assume_a="pos")``).
 from __future__ import annotations
 
 import warnings
+from typing import Sequence
 
 import numpy as np
 import scipy.linalg
@@ -54,6 +55,26 @@ class RidgeAccumulator:
         self.y_sum += Y.sum(axis=0)
         self.y_squares += np.einsum("ij,ij->j", Y, Y)
         self.count += X.shape[0]
+
+    @classmethod
+    def merged(cls, accumulators: "Sequence[RidgeAccumulator]") -> "RidgeAccumulator":
+        """One accumulator holding the samples of all of ``accumulators`` (a new object): the
+        statistics are sums, so this equals adding every row to one accumulator."""
+        if not accumulators:
+            raise ValueError("merged() needs at least one accumulator")
+        first = accumulators[0]
+        out = cls(first.n_features, first.n_outputs)
+        for other in accumulators:
+            if (other.n_features, other.n_outputs) != (first.n_features, first.n_outputs):
+                raise ValueError(f"cannot merge accumulators of shapes ({first.n_features}, {first.n_outputs}) "
+                                 f"and ({other.n_features}, {other.n_outputs})")
+            out.xtx += other.xtx
+            out.x_sum += other.x_sum
+            out.xty += other.xty
+            out.y_sum += other.y_sum
+            out.y_squares += other.y_squares
+            out.count += other.count
+        return out
 
     def solve(self, ridge: float) -> tuple[np.ndarray, np.ndarray]:
         """Return (W_out (O, N), b_out (O,)) minimising the per-sample ridge objective.

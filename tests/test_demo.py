@@ -38,7 +38,8 @@ def test_demo_has_documented_keys_dtypes_shapes(e1, tmp_path):
     assert demo.collision.dtype == bool and demo.capture.dtype == bool
     assert demo.complete and demo.steps == 1200 and demo.meta["steps"] == 1200
     m = demo.meta
-    assert m["format"] == "recna-demo" and m["format_version"] == 1 and m["world"] == "E1"
+    assert m["format"] == "recna-demo" and m["format_version"] == 2 and m["world"] == "E1"
+    assert m["behaviour"] is None and demo.behaviour is None
     assert len(m["world_sha256"]) == 64 and m["seed"] == 3 and m["robot"]["n_sensors"] == 17
     assert np.all((demo.distances >= 0) & (demo.distances <= 1))
     assert set(np.unique(demo.colours)) <= {-1.0, 0.0, 1.0}

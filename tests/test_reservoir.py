@@ -370,3 +370,44 @@ def test_training_checksum_does_not_depend_on_chunking():
     expected.update(U.astype("<f8").tobytes())
     expected.update(Y.astype("<f8").tobytes())
     assert small_chunks == esn.training["training_data_sha256"] == expected.hexdigest()
+
+
+# --------------------------------------------------------------------------- statistics of subsets
+def test_statistics_of_sequences_merge_to_the_fit_on_all_of_them():
+    (U1, Y1), (U2, Y2) = toy_task(400, seed=1), toy_task(500, seed=2)
+    esn = ESN(input_dim=5, size=30, dtype="float64", seed=0)
+    esn.fit([(U1, Y1), (U2, Y2)], washout=20, ridge=1e-6, state_noise=0.0)
+    fitted = esn.W_out.copy(), esn.b_out.copy(), esn.training_nmse
+    parts = [esn.statistics(U, Y, washout=20, state_noise=0.0) for U, Y in ((U1, Y1), (U2, Y2))]
+    merged = RidgeAccumulator.merged(parts)
+    assert merged.count == 860 and parts[0].count == 380
+    other = ESN(input_dim=5, size=30, dtype="float64", seed=0)
+    error = other.fit_statistics(merged, ridge=1e-6)
+    np.testing.assert_allclose(other.W_out, fitted[0], rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(other.b_out, fitted[1], rtol=1e-8, atol=1e-10)
+    assert error == pytest.approx(fitted[2], rel=1e-8)
+    assert isinstance(other.step(U1[0]), float)
+
+
+def test_statistics_leave_the_readout_alone_and_fit_statistics_checks_its_input():
+    U, Y = toy_task(300)
+    esn = ESN(input_dim=5, size=20, seed=0)
+    esn.statistics(U, Y, washout=10)
+    assert esn.W_out is None
+    with pytest.raises(ValueError, match="RidgeAccumulator over 20 features"):
+        esn.fit_statistics(RidgeAccumulator(21, 1))
+    with pytest.raises(ValueError, match="cannot merge"):
+        RidgeAccumulator.merged([RidgeAccumulator(20, 1), RidgeAccumulator(20, 2)])
+
+
+def test_fit_with_state_noise_equals_statistics_from_the_networks_noise_stream():
+    U, Y = toy_task(600)
+    esn = ESN(input_dim=5, size=25, seed=4)
+    esn.fit(U, Y, washout=10, state_noise=1e-2)
+    again = ESN(input_dim=5, size=25, seed=4)
+    again.fit_statistics(again.statistics(U, Y, washout=10, state_noise=1e-2), ridge=1e-6)
+    np.testing.assert_array_equal(again.W_out, esn.W_out)
+    other_noise = ESN(input_dim=5, size=25, seed=4)
+    other_noise.fit_statistics(other_noise.statistics(U, Y, washout=10, state_noise=1e-2,
+                                                      noise_rng=np.random.default_rng(1)))
+    assert not np.array_equal(other_noise.W_out, esn.W_out)

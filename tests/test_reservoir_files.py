@@ -208,3 +208,23 @@ def test_wrong_format_tag_and_version(model_path):
 def test_wrong_shapes_and_values(model_path, key, value, pattern):
     rewrite(model_path, **{key: value})
     expect_error(model_path, pattern)
+
+
+def test_annotations_round_trip_and_a_model_without_them_loads_with_none(tmp_path, model_path, trained):
+    esn = trained[0]
+    assert "annotations" not in meta_of(model_path) and ESN.load(model_path).annotations == {}
+    esn.annotations = {"columns": ["a", "b"], "scale": 2.0}
+    try:
+        path = os.fspath(tmp_path / "annotated.npz")
+        esn.save(path)
+    finally:
+        esn.annotations = {}
+    assert ESN.load(path).annotations == {"columns": ["a", "b"], "scale": 2.0}
+
+
+def test_annotations_that_are_not_an_object_are_rejected(model_path):
+    meta = meta_of(model_path)
+    meta["annotations"] = ["not", "an", "object"]
+    rewrite(model_path, meta=np.array(json.dumps(meta)))
+    with pytest.raises(ReservoirFileError, match="annotations must be a JSON object"):
+        ESN.load(model_path)

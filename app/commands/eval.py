@@ -6,6 +6,9 @@ import argparse
 
 import numpy as np
 
+from app.behaviours import parse_behaviour
+from app.behaviours.context import ContextError
+from app.behaviours.measures import WallProbe, wall_statistics
 from app.commands.teach import non_negative_int, positive_int, seed_int
 from app.compare import MeanCommand, TeacherShadow, reappearance_delays
 from app.controllers import ControllerFileError, load_controller
@@ -21,7 +24,7 @@ from worlds import WorldError, load_world
 
 NAME = "eval"
 HELP = "Run a frozen controller (a controller file or 'reflex') and report how it does."
-ERRORS = (WorldError, TeacherFileError, ControllerFileError, ReservoirFileError)
+ERRORS = (WorldError, TeacherFileError, ControllerFileError, ReservoirFileError, ContextError)
 TRAJECTORY_FORMAT = "recna-trajectory"
 
 
@@ -36,6 +39,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--label-samples", type=non_negative_int, default=0, metavar="K",
                         help="with --compare-teacher, also compare with the teacher's mean command over K "
                              "fresh sensings of each state (what a model fitted with --labels mean learns)")
+    parser.add_argument("--behaviour", metavar="NAME",
+                        help="for a model fitted on several behaviours: the one to drive with (its context "
+                             "input; default the model's first); a follow-* behaviour also reports the wall "
+                             "distance kept")
     parser.add_argument("--trajectory", metavar="FILE.npz", help="save poses and turns here (atomically)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
@@ -48,6 +55,17 @@ def run(args: argparse.Namespace) -> int:
     if getattr(controller, "learning", False):
         controller.learning = False
     watchers = []
+    behaviour = check_option("--behaviour", parse_behaviour, args.behaviour) if args.behaviour else None
+    if getattr(controller, "behaviours", None):
+        if behaviour is not None:
+            controller.set_behaviour(behaviour.name)
+        behaviour = parse_behaviour(controller.behaviour)
+    elif behaviour is not None and behaviour.needs_teacher:
+        raise UsageError(f"--behaviour {behaviour.name}: {args.controller} was fitted without behaviours "
+                         f"(only a follow-* behaviour can be measured on it)")
+    probe = WallProbe(sim, behaviour.side, args.steps) if behaviour is not None and behaviour.follows else None
+    if probe is not None:
+        watchers.append(probe)
     shadow = None
     if args.compare_teacher:
         teacher = load_controller(args.compare_teacher, rng=np.random.default_rng(np.random.SeedSequence(args.seed).spawn(3)[2]))
@@ -65,11 +83,20 @@ def run(args: argparse.Namespace) -> int:
         result = run_episode(sim, controller, args.steps, sim_rng, watchers=watchers,
                              record=bool(args.trajectory) or shadow is not None,
                              progress=lambda done: bar.update(done - bar.n))
-    summary = {"world": world.name, "controller": args.controller, "seed": args.seed, **result.summary()}
-    lines = [f"{args.controller} in {world.name}, seed {args.seed}: {result.steps:,} steps",
+    summary = {"world": world.name, "controller": args.controller, "seed": args.seed, **result.summary(),
+               "behaviour": None if behaviour is None else behaviour.name}
+    lines = [f"{args.controller} in {world.name}, seed {args.seed}: {result.steps:,} steps"
+             + (f", behaviour {behaviour.name}" if behaviour is not None else ""),
              f"  collisions {result.collisions}", f"  captures   {result.captures}",
              f"  coverage   {result.coverage:.3f}",
              f"  speed      {result.steps_per_second:,.0f} steps/s ({result.seconds:.2f} s)"]
+    if probe is not None:
+        wall = wall_statistics(probe.distances[:result.steps], behaviour.distance)
+        summary.update({key: None if value is None else round(value, 4) for key, value in wall.items()})
+        lines.append(f"  wall on the {behaviour.side}: "
+                     + ("never in range" if wall["wall_mean"] is None else
+                        f"mean {wall['wall_mean']:.1f} d.u., SD {wall['wall_sd']:.1f} (set point "
+                        f"{behaviour.distance:g})") + f", held {100 * wall['wall_held']:.0f} % of the steps")
     if result.respawn_steps:
         delays = reappearance_delays(result.respawn_steps, result.capture_steps)
         mean = delays["mean_steps_to_capture"]

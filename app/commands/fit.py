@@ -9,6 +9,9 @@ from typing import Any
 
 import numpy as np
 
+from app.behaviours import parse_behaviour, parse_behaviours
+from app.behaviours.context import (DEFAULT_CONTEXT_SCALE, ContextError, annotate, behaviours_to_fit, check_scale,
+                                    context_vector, with_context)
 from app.demo import LABELS, DemoFileError, load_demo
 from app.recna import AT_LIMIT, check_extend_from, check_extended_target, training_targets
 from app.errors import UsageError, check_option
@@ -22,12 +25,19 @@ HELP = "Train a reservoir (RECNA1/2/3 or custom) on demonstration files and save
 INPUT_DIM = 34
 
 
-ERRORS = (ReservoirFileError, DemoFileError)
+ERRORS = (ReservoirFileError, DemoFileError, ContextError)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--demo", action="append", required=True, metavar="DEMO.npz",
-                        help="demonstration file (repeat for several; each is its own sequence)")
+                        help="demonstration file (repeat for several; each is its own sequence, with its "
+                             "own washout; demonstrations of different behaviours make one readout of them all, "
+                             "the behaviour chosen by a context input)")
+    parser.add_argument("--behaviours", metavar="A,B,...",
+                        help="the behaviours of the readout, in context-column order (default: those the "
+                             "demonstrations name, in order of appearance; one behaviour needs no context)")
+    parser.add_argument("--context-scale", type=float, default=DEFAULT_CONTEXT_SCALE, metavar="S",
+                        help=f"value of the chosen behaviour's context input (default {DEFAULT_CONTEXT_SCALE:g})")
     parser.add_argument("--config", default="RECNA1", type=str.upper, choices=sorted(PRESETS),
                         help="Table 2 preset (default RECNA1)")
     parser.add_argument("--size", type=int, help="override the number of reservoir units")
@@ -46,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="fit the teacher's turns at the 15-degree limit (or, with --extend-from, "
                              "of at least that) as +-DEG (> 15; the controller still clips to 15): a "
                              "readout that turns fully where the teacher turned hard (docs/reservoir.md, "
-                             "'Saturated targets'); off by default")
+                             "'Saturated targets'); off by default; not applied to follow-* demonstrations")
     parser.add_argument("--extend-from", type=float, metavar="DEG",
                         help="with --extend-saturated, extend every turn of at least DEG degrees (in "
                              f"(0, 15]; default {AT_LIMIT:g}, the turns at the limit; recna reproduce uses "
@@ -75,13 +85,26 @@ def run(args: argparse.Namespace) -> int:
         if args.extend_saturated is None:
             raise UsageError("--extend-from needs --extend-saturated (the value the turns are fitted as)")
         check_option("--extend-from", check_extend_from, args.extend_from)
-    sequences = [read_demo(path, washout=args.washout, labels=args.labels, extend_to=args.extend_saturated,
-                           extend_from=args.extend_from)
-                 for path in args.demo]
+    check_option("--context-scale", check_scale, args.context_scale)
+    order = check_option("--behaviours", parse_behaviours, args.behaviours) if args.behaviours else None
+    demos = [load_demo(path) for path in args.demo]
+    behaviours = behaviours_to_fit([(path, demo.behaviour) for path, demo in zip(args.demo, demos)],
+                                   None if order is None else [b.name for b in order])
+    sequences = []
+    for demo in demos:
+        inputs, targets = training_sequence(demo, washout=args.washout, labels=args.labels,
+                                            extend_to=args.extend_saturated, extend_from=args.extend_from)
+        if behaviours:
+            inputs = with_context(inputs, context_vector(behaviours, demo.behaviour, args.context_scale))
+        sequences.append((inputs, targets))
     total_steps = sum(len(turn) for _, turn in sequences)
+    if behaviours:
+        config = config.replace(input_dim=INPUT_DIM + len(behaviours))
 
     started = time.perf_counter()
     esn = ESN(config, seed=args.seed, index=args.index)
+    if behaviours:
+        annotate(esn, behaviours, args.context_scale)
     with progress_bar(100, "fitting") as bar:
         def report(fraction: float) -> None:
             bar.update(round(100 * fraction) - bar.n)
@@ -102,12 +125,15 @@ def run(args: argparse.Namespace) -> int:
         "ridge": args.ridge, "washout": args.washout, "state_noise": args.state_noise,
         "extend_saturated": args.extend_saturated, "labels": args.labels,
         "extend_from": (AT_LIMIT if args.extend_from is None else args.extend_from) if args.extend_saturated else None,
+        "behaviours": behaviours, "context_scale": args.context_scale if behaviours else None,
         "steps": total_steps, "training_steps": esn.training["training_steps"],
         "training_nmse": training_nmse, "seconds": round(seconds, 4),
     }
     human = (f"trained {args.config} ({config.size} units, pools {format_pools(config.pools)}, "
              f"form {config.form}) on {total_steps} steps from {len(sequences)} demo(s), washout "
-             f"{args.washout}\ntraining NMSE {training_nmse:.6g} in {seconds:.2f} s -> {args.out}")
+             f"{args.washout}" + (f"; behaviours {', '.join(behaviours)} (context inputs)" if behaviours else "")
+             + "\n"
+             f"training NMSE {training_nmse:.6g} in {seconds:.2f} s -> {args.out}")
     emit(summary, human, as_json=args.json)
     return 0
 
@@ -126,11 +152,15 @@ def _config_from_args(args: argparse.Namespace) -> ESNConfig:
         raise UsageError(str(exc)) from None
 
 
-def read_demo(path: str, *, washout: int = 0, labels: str = "commanded",
-              extend_to: float | None = None, extend_from: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """A demonstration's (inputs (T, 34) float32, targets (T,)), checked for training; the targets
-    are ``app.recna.training_targets(demo, labels=labels, extend_to=extend_to, extend_from=extend_from)``."""
-    demo = load_demo(path)
+def training_sequence(demo, *, washout: int = 0, labels: str = "commanded", extend_to: float | None = None,
+                      extend_from: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A loaded demonstration's (inputs (T, 34) float32, targets (T,)), checked for training; the
+    targets are ``app.recna.training_targets(demo, labels=labels, extend_to=extend_to,
+    extend_from=extend_from)``, not extended for a behaviour whose hard turns are not extended
+    (``Behaviour.extends_hard_turns``: the wall followers)."""
+    path = demo.path
+    if demo.behaviour is not None and not parse_behaviour(demo.behaviour).extends_hard_turns:
+        extend_to = extend_from = None
     if demo.inputs.shape[1] != INPUT_DIM:
         raise DemoFileError(f"{path}: inputs have {demo.inputs.shape[1]} columns, a RECNA model takes {INPUT_DIM}")
     if demo.steps <= washout:

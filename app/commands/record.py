@@ -6,12 +6,14 @@ import argparse
 
 import numpy as np
 
+from app.behaviours import check_teacher, parse_behaviour, supervisor
+from app.behaviours.context import ContextError
 from app.commands.teach import non_negative_int, positive_int, seed_int
 from app.compare import check_can_average
 from app.controllers import BUILTIN_SPECS, ControllerFileError, load_controller
 from app.demo import DemoFileError, describe, label_generator, load_demo, record_demo
 from app.episode import run_generators
-from app.errors import check_option
+from app.errors import UsageError, check_option
 from app.output import emit, progress
 from sim import RobotParams, Simulator
 from teacher import TeacherFileError
@@ -21,12 +23,17 @@ from worlds import WorldError, load_world
 NAME = "record"
 HELP = ("Record a demonstration (.npz) of a frozen teacher for imitation learning; with --driver, "
         "another controller drives and the teacher labels (data aggregation).")
-ERRORS = (WorldError, TeacherFileError, ControllerFileError, DemoFileError)
+ERRORS = (WorldError, TeacherFileError, ControllerFileError, DemoFileError, ContextError)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", required=True, metavar="W", help="E1..E4 or a world file")
-    parser.add_argument("--teacher", required=True, metavar="TEACHER.npz", help="a teacher file, or 'reflex'")
+    parser.add_argument("--teacher", metavar="TEACHER.npz",
+                        help="a teacher file, or 'reflex' (required unless --behaviour names an innate behaviour)")
+    parser.add_argument("--behaviour", metavar="NAME",
+                        help="the behaviour demonstrated, named in the file: explore or seek (INASY, learned in "
+                             "E1 / E3: give its --teacher), follow-left:D or follow-right:D (the innate wall "
+                             "follower, D d.u. from the wall; default 80), avoid-only (the reflexes alone)")
     parser.add_argument("--steps", required=True, type=positive_int, metavar="N", help="steps to record")
     parser.add_argument("--seed", required=True, type=seed_int, metavar="S", help="seed of the run")
     parser.add_argument("--out", required=True, metavar="DEMO.npz", help="where to save the demonstration")
@@ -51,11 +58,20 @@ def run(args: argparse.Namespace) -> int:
     world = load_world(args.world)
     sim = Simulator(world, RobotParams())
     sim_rng, ctrl_rng = run_generators(args.seed)
-    teacher = load_controller(args.teacher, rng=ctrl_rng)
-    meta = {"seed": args.seed, "teacher_file": str(args.teacher)}
+    behaviour = check_option("--behaviour", parse_behaviour, args.behaviour) if args.behaviour else None
+    if behaviour is None:
+        if not args.teacher:
+            raise UsageError("--teacher is required (or --behaviour NAME, e.g. follow-left:80, which needs none)")
+        teacher = load_controller(args.teacher, rng=ctrl_rng)
+    else:
+        check_option("--behaviour", check_teacher, behaviour, args.teacher)
+        teacher = supervisor(behaviour, rng=ctrl_rng, teacher=args.teacher)
+    meta = {"seed": args.seed, "teacher_file": None if args.teacher is None else str(args.teacher)}
     driver = None
     if args.driver:
         driver = load_controller(args.driver, rng=driver_generator(args.seed))
+        if behaviour is not None and getattr(driver, "behaviours", None):
+            driver.set_behaviour(behaviour.name)
         meta.update(driver_file=str(args.driver),
                     driver_sha256=None if args.driver in BUILTIN_SPECS else file_sha256(args.driver))
     if args.label_samples:
@@ -63,9 +79,11 @@ def run(args: argparse.Namespace) -> int:
     with progress(args.steps, f"record {world.name}") as bar:
         path = record_demo(sim, teacher, args.steps, sim_rng, args.out, chunk=args.chunk, meta_extra=meta,
                            progress=lambda done: bar.update(done - bar.n), driver=driver,
-                           label_samples=args.label_samples, label_rng=label_generator(args.seed))
+                           label_samples=args.label_samples, label_rng=label_generator(args.seed),
+                           behaviour=None if behaviour is None else behaviour.name)
     demo = load_demo(path)
-    summary = {"out": str(path), "world": world.name, "seed": args.seed, "teacher": str(args.teacher),
+    summary = {"out": str(path), "world": world.name, "seed": args.seed, "teacher": args.teacher,
+               "behaviour": demo.behaviour,
                "driver": args.driver, "label_samples": args.label_samples,
                "steps": demo.steps, "collisions": int(demo.collision.sum()),
                "captures": int(demo.capture.sum()), "complete": demo.complete}

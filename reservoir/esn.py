@@ -34,6 +34,8 @@ CHUNK_STEPS = 2048
 DEFAULT_WASHOUT = 100
 DEFAULT_RIDGE = 1e-6
 DEFAULT_STATE_NOISE = 1e-6
+#: The training record of a readout learned online (reservoir.online), kept by load.
+ONLINE_TRAINING_KEYS = ("readout", "forgetting", "initial_scale", "online_nmse", "online_nmse_window")
 
 Progress = Callable[[float], None]
 
@@ -186,13 +188,25 @@ class ESN:
         if readout is None:
             raise RuntimeError("step() needs a trained readout: call fit() or load a model first")
         readout_matrix, y, scalar_row = readout
+        self.advance(u)
+        if scalar_row is not None:
+            return float(scalar_row.dot(self._z))  # [W_out | 0 | b_out] · [x; u; 1]
+        np.matmul(readout_matrix, self._z, out=y)
+        return y
+
+    def advance(self, u: np.ndarray) -> np.ndarray:
+        """Advance the closed-loop state by one input u (shape (D,)), eq. (3); no readout needed.
+
+        Returns the network's own state buffer x (shape (N,), simulation dtype): read it before
+        the next call, never write to it (``state`` gives a copy).
+        """
         if getattr(u, "shape", None) != self._u.shape:
             u = np.asarray(u)
             if u.shape != self._u.shape:
                 raise ValueError(f"u must have shape ({self.input_dim},), got {u.shape}")
-        z, pre = self._z, self._pre
+        pre = self._pre
         self._u[:] = u
-        np.matmul(self._step_matrix, z, out=pre)
+        np.matmul(self._step_matrix, self._z, out=pre)
         if self._paper_form:
             np.tanh(pre, out=self._x)
         else:
@@ -200,10 +214,7 @@ class ESN:
             pre *= self._leak
             self._x *= self._one_minus_leak
             self._x += pre
-        if scalar_row is not None:
-            return float(scalar_row.dot(z))  # [W_out | 0 | b_out] · [x; u; 1]
-        np.matmul(readout_matrix, z, out=y)
-        return y
+        return self._x
 
     # ------------------------------------------------------------------ batch runs
     def run(self, U: np.ndarray, *, units: Sequence[int] | slice | None = None,
@@ -349,6 +360,26 @@ class ESN:
         self.training = {**record, "ridge": float(ridge), "training_steps": int(accumulator.count),
                          "training_nmse": self.training_nmse, "training_nmse_per_output": per_output.tolist()}
 
+    def set_readout(self, W_out: np.ndarray, b_out: np.ndarray, *, scalar_output: bool = True,
+                    training: dict[str, Any] | None = None) -> None:
+        """Install a readout trained elsewhere (e.g. online, :class:`reservoir.OnlineESN`).
+
+        ``W_out`` (O, N) and ``b_out`` (O,) are copied as float64; ``scalar_output`` makes
+        ``step`` return a float when O = 1; ``training`` (JSON-compatible) replaces the training
+        record that :meth:`save` writes, its ``training_nmse`` (if any) becomes
+        :attr:`training_nmse`. Raises ValueError for wrong shapes or non-finite values.
+        """
+        W_out = np.array(W_out, dtype=np.float64, ndmin=2)
+        b_out = np.array(b_out, dtype=np.float64, ndmin=1)
+        if W_out.shape[1:] != (self.size,) or b_out.shape != (W_out.shape[0],):
+            raise ValueError(f"W_out must have shape (O, {self.size}) and b_out (O,), got {W_out.shape} and {b_out.shape}")
+        if not (np.all(np.isfinite(W_out)) and np.all(np.isfinite(b_out))):
+            raise ValueError("W_out and b_out must be finite")
+        self._set_readout(W_out, b_out, scalar_output=scalar_output)
+        self.training = dict(training or {})
+        value = self.training.get("training_nmse")
+        self.training_nmse = float(value) if isinstance(value, (int, float)) else None
+
     def _set_readout(self, W_out: np.ndarray, b_out: np.ndarray, *, scalar_output: bool) -> None:
         self.W_out = np.asarray(W_out, dtype=np.float64)
         self.b_out = np.asarray(b_out, dtype=np.float64)
@@ -486,7 +517,8 @@ class ESN:
         esn._set_readout(arrays["W_out"], arrays["b_out"], scalar_output=bool(meta["scalar_output"]))
         esn.training = {key: meta[key] for key in ("washout", "ridge", "state_noise", "training_steps",
                                                    "training_sequences", "training_nmse",
-                                                   "training_nmse_per_output", "training_data_sha256")
+                                                   "training_nmse_per_output", "training_data_sha256",
+                                                   *ONLINE_TRAINING_KEYS)
                         if key in meta}
         annotations = meta.get("annotations", {})
         if not isinstance(annotations, dict):

@@ -32,3 +32,35 @@ def nmse(y_desired: np.ndarray, y: np.ndarray, *, per_output: bool = False) -> f
     with np.errstate(divide="ignore", invalid="ignore"):
         values = np.atleast_1d(squared_error / variance)
     return values if per_output else float(np.mean(values))
+
+
+class RollingNMSE:
+    """NMSE (eq. 5) over the last ``window`` pairs (desired, produced) of a running stream.
+
+    ``add(desired, produced)`` is O(1); ``value()`` computes the NMSE over the pairs in the window
+    (all of them while fewer than ``window`` were added): nan with fewer than 2 pairs, inf when
+    the desired values in the window are all equal and the error is not 0.
+    """
+
+    def __init__(self, window: int = 1000) -> None:
+        if not isinstance(window, int) or window < 2:
+            raise ValueError(f"window must be an integer >= 2, got {window!r}")
+        self.window = window
+        self._desired = np.zeros(window)
+        self._produced = np.zeros(window)
+        self.count = 0  # pairs added in total
+
+    def add(self, desired: float, produced: float) -> None:
+        slot = self.count % self.window
+        self._desired[slot] = desired
+        self._produced[slot] = produced
+        self.count += 1
+
+    def value(self) -> float:
+        filled = min(self.count, self.window)
+        if filled < 2:
+            return float("nan")
+        return nmse(self._desired[:filled], self._produced[:filled])
+
+    def clear(self) -> None:
+        self.count = 0

@@ -146,6 +146,7 @@ def test_learn_online_cli_saves_a_model_that_drives_like_any_other(teacher_file,
     model = ESN.load(out)
     assert model.size == 400 and model.config.input_scaling == 5.0
     assert model.training["readout"] == "rls" and model.training["training_steps"] == 1400
+    assert (model.seed, model.index) == (ESN.preset("RECNA1", input_dim=34, seed=0).seed, 0)
     code, stdout, err = run_cli(["eval", "--world", "E2", "--controller", str(out), "--steps", "300", "--seed", "1",
                                  "--json"], capsys)
     assert code == 0, err and json.loads(stdout.strip().splitlines()[-1])["steps"] == 300

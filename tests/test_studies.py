@@ -19,6 +19,8 @@ def load(name):
     ("e3_students", ["--seeds", "1", "--drifts", "0,1", "--setting", '{"size": 40}', "--learn-steps", "500",
                      "--demo-steps", "400", "--teacher-steps", "300", "--test-steps", "200"],
      "total student, drift 1"),
+    ("online_vs_batch", ["--seeds", "1,2", "--learn-steps", "500", "--demo-steps", "400", "--label-samples", "2",
+                         "--tests", "1", "--test-steps", "200"], "paired difference from batch"),
     ("e1_aggregation", ["--seeds", "1", "--nets", "1", "--rounds", "1", "--round-steps", "300",
                         "--learn-steps", "500", "--demo-steps", "400", "--test-steps", "200"], "round 1:"),
 ])

@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         record = learn_online(sim, imitation, args.steps, sim_rng, hand_over_at=args.hand_over_at,
                               progress=lambda done: bar.update(done - bar.n))
     model = imitation.freeze()
-    model.training.update(world=world.name, seed=args.seed, teacher_file=str(args.teacher))
+    model.training.update(world=world.name, run_seed=args.seed, teacher_file=str(args.teacher))
     model.save(args.out)
     summary = {"command": NAME, "out": args.out, "world": world.name, "teacher": str(args.teacher),
                "seed": args.seed, "config": args.config, "size": config.size, "input_scaling": config.input_scaling,

@@ -65,7 +65,10 @@ class OnlineImitation:
         self.at: SimState = sim.initial_state()
         self.last_label = 0.0
         self.last_would_be = 0.0
-        n = learner.esn.input_dim // 2
+        n = sim.params.n_sensors
+        if learner.esn.input_dim != 2 * n:
+            raise ValueError(f"the student's reservoir must take the {2 * n} sensor inputs, it takes "
+                             f"{learner.esn.input_dim} (context columns are not learned online)")
         self._n = n
         self._u = np.zeros(2 * n, dtype=learner.esn.dtype)
 

@@ -77,6 +77,7 @@ class OnlineESN:
         esn = self.esn
         frozen = ESN._from_weights(esn.config, Weights(W=esn.W, W_in=esn.W_in, b=esn.b, leak=esn.leak),
                                    seed=esn.seed, index=esn.index)
+        frozen.annotations = dict(esn.annotations)
         rolling = self.rolling.value()
         training = {"readout": "rls", "forgetting": float(self.params.forgetting),
                     "initial_scale": float(self.params.initial_scale), "washout": self.washout,

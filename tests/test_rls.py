@@ -214,6 +214,7 @@ def test_a_frozen_online_model_saves_loads_and_drives_like_a_fitted_one(tmp_path
                        params=RLSParams(forgetting=0.999, initial_scale=10.0))
     for u, y in zip(U[:500], Y[:500]):
         online.step(u, y)
+    online.esn.annotations = {"inputs": "what the application says they are"}
     frozen = online.freeze(extra={"note": "test"})
     weights = frozen.W_out.copy()
     for u, y in zip(U[500:], Y[500:]):
@@ -228,6 +229,7 @@ def test_a_frozen_online_model_saves_loads_and_drives_like_a_fitted_one(tmp_path
     record = loaded.training
     assert record["readout"] == "rls" and record["forgetting"] == 0.999 and record["initial_scale"] == 10.0
     assert record["training_steps"] == 450
+    assert loaded.annotations == {"inputs": "what the application says they are"}
     loaded.reset()
     assert isinstance(loaded.step(U[0]), float)
 

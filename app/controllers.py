@@ -46,9 +46,17 @@ def _load_recna(path: Path, meta: dict, rng: np.random.Generator) -> Controller:
     return RecnaController(esn, name=f"RECNA ({path.name})", rng=rng, behaviours=behaviours, context_scale=scale)
 
 
+def _load_memoryless(path: Path, meta: dict, rng: np.random.Generator) -> Controller:
+    from app.memoryless import load_linear
+    from app.recna import RecnaController
+
+    return RecnaController(load_linear(path), name=f"memoryless readout ({path.name})", rng=rng)
+
+
 LOADERS: dict[str, ControllerLoader] = {
     TEACHER_FORMAT: _load_teacher,
     "recna-esn": _load_recna,
+    "recna-memoryless": _load_memoryless,
 }
 
 BUILTIN_SPECS = ("reflex",)

@@ -158,8 +158,20 @@ def test_eval_compares_with_the_teachers_mean_command(teacher_file, tmp_path, ca
     (["reproduce", "--out", "r", "--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"],
      "give --workers or --scheduler, not both"),
     (["reproduce", "--out", "r", "--quick", "--scheduler", "not-an-address"], "not-an-address"),
-    (["reproduce", "--out", "r", "--extend-saturated", "12"], "--extend-saturated: the extended target must exceed"),
-    (["reproduce", "--out", "r", "--extend-from", "20"], "--extend-from: the turn extended from must be in"),
+    (["reproduce", "--out", "r", "--method", "lab", "--extend-saturated", "12"],
+     "--extend-saturated: the extended target must exceed"),
+    (["reproduce", "--out", "r", "--method", "lab", "--extend-from", "20"], "--extend-from: the turn extended from must be in"),
+    (["reproduce", "--out", "r", "--extend-from", "12"], "give --method paper or --method lab with them"),
+    (["reproduce", "--out", "r", "--escape-side", "left"], "--escape-side change(s) one method"),
+    (["reproduce", "--out", "r", "--method", "paper", "--teacher-param", "eta_av"], "--teacher-param: expected NAME=VALUE"),
+    (["reproduce", "--out", "r", "--method", "paper", "--teacher-param", "nope=1"], "unknown teacher parameter(s): nope"),
+    (["reproduce", "--out", "r", "--method", "lab", "--input-scaling", "-1"], "--input-scaling must be a finite number"),
+    (["reproduce", "--out", "r", "--method", "both2"], "--method"),
+    (["teach", "--world", "E1", "--steps", "10", "--seed", "1", "--out", "x.npz", "--teacher-param", "field=1.5"],
+     "--teacher-param field: expected a whole number"),
+    (["teach", "--world", "E1", "--steps", "10", "--seed", "1", "--out", "x.npz", "--teacher-param", "theta=-1"],
+     "theta must be positive"),
+    (["teach", "--world", "E1", "--steps", "10", "--seed", "1", "--out", "x.npz", "--escape-side", "up"], "--escape-side"),
     (["eval", "--world", "E1", "--controller", "reflex", "--steps", "10", "--seed", "1", "--label-samples", "3"],
      "--label-samples needs --compare-teacher"),
 ])
@@ -193,3 +205,17 @@ def test_load_controller_dispatches_on_format(teacher_file, tmp_path):
         assert load_controller(str(other), rng=np.random.default_rng(0)) == "plugged"
     finally:
         del LOADERS["recna-test-model"]
+
+
+def test_teach_takes_the_teacher_switches(tmp_path, capsys):
+    import json
+
+    from teacher import load_teacher
+
+    out = tmp_path / "t.npz"
+    assert main(["teach", "--world", "E3", "--steps", "300", "--seed", "1", "--out", str(out), "--escape-side", "none",
+                 "--teacher-param", "appetitive_blend=0.25", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    params = load_teacher(out, rng=__import__("numpy").random.default_rng(0)).params
+    assert params.escape_side_after_capture == 0.0 and params.appetitive_blend == 0.25
+    assert summary["params"]["escape_side_after_capture"] == 0.0

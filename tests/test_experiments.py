@@ -26,12 +26,46 @@ def reflex_demo(tmp_path_factory) -> Path:
     return path
 
 
-def test_reproduce_quick_writes_report_results_and_figures(tmp_path, capsys):
-    out = tmp_path / "rq"
-    assert main(["reproduce", "--quick", "--out", str(out), "--workers", "2", "--json"]) == 0
+def test_reproduce_quick_both_methods_side_by_side(tmp_path, capsys):
+    top = tmp_path / "rq"
+    assert main(["reproduce", "--quick", "--method", "both", "--out", str(top), "--workers", "2", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert summary["quick"] is True and summary["claims"]
-    results = json.loads((out / "results.json").read_text())
+    assert summary["quick"] is True and set(summary["methods"]) == {"paper", "lab"}
+    combined = json.loads((top / "results.json").read_text())
+    assert set(combined["methods"]) == {"paper", "lab"}
+    for m, results in combined["methods"].items():
+        assert results["claims"] and all({"claim", "measured", "held", "paper"} <= set(c) for c in results["claims"])
+        assert results["plan"]["method"] == m and (top / m / "report.md").exists()
+        assert results["claims"] == summary["methods"][m]["claims"]
+    paper, lab = combined["methods"]["paper"]["plan"], combined["methods"]["lab"]["plan"]
+    assert (paper["label_samples"], paper["input_scaling"], paper["extend_saturated"], paper["student_drift_deg"],
+            paper["escape_side_after_capture"]) == (0, 1.0, 0.0, 0.0, 0.0)
+    assert (lab["label_samples"], lab["input_scaling"], lab["extend_saturated"], lab["escape_side_after_capture"]) \
+        == (16, 5.0, 35.0, 1.0)
+    # the same E1 teacher (it never captures, so the escape rule never acts) and network draws
+    from teacher.npzfile import read_npz
+
+    weights = [read_npz(top / m / "teacher_E1.npz", ValueError)[0]["weights"] for m in ("paper", "lab")]
+    np.testing.assert_array_equal(*weights)
+    e3 = [read_npz(top / m / "teacher_E3.npz", ValueError)[1]["params"]["escape_side_after_capture"] for m in ("paper", "lab")]
+    assert e3 == [0.0, 1.0]
+    # the report: every claim with the paper's number and each method's, held or not
+    report = (top / "report.md").read_text()
+    assert "| claim | paper | paper's method here | held | lab's method here | held |" in report
+    for c in combined["methods"]["lab"]["claims"]:
+        row = next(line for line in report.splitlines() if line.startswith(f"| {c['claim']} |"))
+        assert f"| {c['measured']} | {'yes' if c['held'] else '**no**'} |" in row
+    drift_row = next(line for line in report.splitlines() if line.startswith("| E3: RECNA with drift captures vs INASY |"))
+    assert drift_row.count("| - |") >= 1                       # the paper's method has no drift run
+    assert "## NMSE, both ways" in report and "## Fig. 6b" in report
+    for m in ("paper", "lab"):
+        decoder = combined["methods"][m]["target_decoder"]
+        for features in ("from_states", "from_inputs"):
+            assert 0 <= decoder[features]["accuracy"] <= 1 and 0 <= decoder[features]["base_rate"] <= 1
+        nmse = combined["methods"][m]["table3"]["RECNA1"]
+        assert all(v > 0 for v in nmse["e1_nmse_heldout"]["values"] + nmse["e1_nmse_train_commands"]["values"])
+    out = top / "lab"
+    results = combined["methods"]["lab"]
     assert set(results["table3"]) >= {"RECNA1", "RECNA2", "RECNA3", "INASY"}
     for config in ("RECNA1", "RECNA2", "RECNA3"):
         nmse = results["table3"][config]["e1_nmse"]["values"]
@@ -235,11 +269,12 @@ def test_reproduce_on_a_dask_cluster_gives_the_local_pools_numbers(tmp_path, cap
 
         with dask_executor(cluster.scheduler_address) as executor:
             on_dask = run_reproduce(tmp_path / "dask", _tiny_plan(), executor)
-        assert main(["reproduce", "--quick", "--out", str(tmp_path / "cli"), "--scheduler",
+        assert main(["reproduce", "--quick", "--method", "lab", "--out", str(tmp_path / "cli"), "--scheduler",
                      cluster.scheduler_address, "--json"]) == 0
     assert _numbers(on_dask) == _numbers(local)
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert (tmp_path / "cli" / "report.md").exists() and len(summary["claims"]) == len(local["claims"])
+    assert (tmp_path / "cli" / "report.md").exists()
+    assert len(summary["methods"]["lab"]["claims"]) == len(local["claims"])
 
 
 def test_one_blas_thread_limits_the_process_a_call_runs_in(monkeypatch):
@@ -264,21 +299,23 @@ def _blas_threads() -> int:
 
 def test_reproduce_seeds_runs_each_root_seed_and_tabulates_the_claims(tmp_path, capsys):
     out = tmp_path / "seeds"
-    assert main(["reproduce", "--quick", "--seeds", "7,8", "--out", str(out), "--workers", "2", "--json"]) == 0
+    assert main(["reproduce", "--quick", "--method", "lab", "--seeds", "7,8", "--out", str(out), "--workers", "2",
+                 "--json"]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(summary["seeds"]) == {"7", "8"}
-    assert {row["claim"] for row in summary["pooled"]} == {c["claim"] for c in summary["seeds"]["7"]["claims"] if "counts" in c}
+    claims7 = summary["seeds"]["7"]["methods"]["lab"]["claims"]
+    assert {row["claim"] for row in summary["pooled"]["lab"]} == {c["claim"] for c in claims7 if "counts" in c}
     table = json.loads((out / "seeds.json").read_text())
     for seed in ("7", "8"):
-        results = json.loads((out / f"seed_{seed}" / "results.json").read_text())
+        results = json.loads((out / f"seed_{seed}" / "lab" / "results.json").read_text())
         assert results["plan"]["seed"] == int(seed)            # each run is recna reproduce --seed S
-        assert table[seed] == results["claims"] == summary["seeds"][seed]["claims"]
+        assert table[seed]["lab"] == results["claims"] == summary["seeds"][seed]["methods"]["lab"]["claims"]
     report = (out / "seeds.md").read_text()
-    assert "| claim | seed 7 | seed 8 | held |" in report
-    assert "## Collision claims pooled over the seeds" in report
-    for claim in table["7"]:
+    assert "## The lab method" in report and "| claim | seed 7 | seed 8 | held |" in report
+    assert "### Collision claims pooled over the seeds (lab)" in report
+    for claim in table["7"]["lab"]:
         row = next(line for line in report.splitlines() if line.startswith(f"| {claim['claim']} |"))
-        held = sum(c["required_held"] for s in ("7", "8") for c in table[s] if c["claim"] == claim["claim"])
+        held = sum(c["required_held"] for s in ("7", "8") for c in table[s]["lab"] if c["claim"] == claim["claim"])
         assert row.endswith(f"| {held}/2 |")
 
 
@@ -302,8 +339,11 @@ def test_claims_table_marks_a_collision_claim_failed_against_a_teacher_with_none
 
     by_seed = {1: [e1(4, 0)], 2: [e1(9, 2)], 3: [e1(1, 3)]}
     assert "| E1 | **no** (INASY 0) | **no** | yes | 1/3 |" in claims_table(by_seed)
-    assert "Collision claims failed 2 times; 1 of these were against an INASY" in seeds_report(by_seed, Plan())
-    assert "Every collision claim held under every seed." in seeds_report({3: [e1(1, 3)]}, Plan())
+    def runs(table):
+        return {s: {"methods": {"lab": {"claims": claims}}} for s, claims in table.items()}
+
+    assert "Collision claims failed 2 times; 1 of these were against an INASY" in seeds_report(runs(by_seed), Plan())
+    assert "Every collision claim held under every seed." in seeds_report(runs({3: [e1(1, 3)]}), Plan())
 
 
 def test_pooled_counts_sum_the_seeds_and_hold_the_sum_to_the_bar():
@@ -423,13 +463,14 @@ def test_seeds_run_at_once_give_the_same_claims_and_files_as_one_after_another(t
     plan = replace(_tiny_plan(), e1_more_teachers=0)
     stages = []
     with local_pool(2) as pool:
-        serial = run_seeds(tmp_path / "serial", plan, [11, 12], pool)
-        together = run_seeds(tmp_path / "together", plan, [11, 12], pool, at_once=2,
+        serial = run_seeds(tmp_path / "serial", plan, [11, 12], pool, methods=("lab",))
+        together = run_seeds(tmp_path / "together", plan, [11, 12], pool, methods=("lab",), at_once=2,
                              progress=lambda *call: stages.append(call))
     assert list(together) == [11, 12]
-    assert {s: r["claims"] for s, r in together.items()} == {s: r["claims"] for s, r in serial.items()}
+    assert {s: r["methods"]["lab"]["claims"] for s, r in together.items()} == \
+        {s: r["methods"]["lab"]["claims"] for s, r in serial.items()}
     for seed in (11, 12):
-        figures = sorted(p.name for p in (tmp_path / "together" / f"seed_{seed}").glob("*.png"))
-        assert figures and figures == sorted(p.name for p in (tmp_path / "serial" / f"seed_{seed}").glob("*.png"))
+        figures = sorted(p.name for p in (tmp_path / "together" / f"seed_{seed}" / "lab").glob("*.png"))
+        assert figures and figures == sorted(p.name for p in (tmp_path / "serial" / f"seed_{seed}" / "lab").glob("*.png"))
     assert (tmp_path / "together" / "seeds.md").read_text() == (tmp_path / "serial" / "seeds.md").read_text()
     assert {c[0] for c in stages} == {"seeds"} and stages[-1][1] == stages[-1][2] > 0   # one count over both runs

@@ -32,7 +32,8 @@ def test_study_runs(name, argv, expect, tmp_path, capsys):
 def test_corner_diagnosis_runs(tmp_path, capsys):
     from app.experiments.prepare import teach_and_record
 
-    made = teach_and_record("E1", learn_steps=500, demo_steps=400, seed=1, out_dir=str(tmp_path), label_samples=2)
+    made = teach_and_record("E1", learn_steps=500, demo_steps=400, seed=1, demo_seed=2, out_dir=str(tmp_path),
+                            label_samples=2)
     load("student_collisions").main(["--teacher", made["teacher"], "--demo", made["demo"], "--setting", '{"size": 40}',
                             "--steps", "300", "--samples", "2", "--twins", "1"])
     assert "E1 test seed 2110:" in capsys.readouterr().out

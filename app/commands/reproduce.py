@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from app.commands.teach import non_negative_int, seed_int
+from app.commands.teach import add_teacher_arguments, non_negative_int, seed_int, teacher_overrides
 from app.errors import UsageError, check_option
 from app.experiments.executors import open_executor
 from app.experiments.plan import FULL, QUICK
@@ -14,11 +14,15 @@ from app.experiments.seeds import parse_seeds
 from app.recna import check_extend_from, check_extended_target
 
 NAME = "reproduce"
-HELP = "Run the paper's section-4 experiments from scratch; write report.md, results.json and figures."
+HELP = ("Run the paper's section-4 experiments from scratch under the paper's method and/or the lab's; "
+        "write report.md, results.json and figures.")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="folder for report.md, results.json, figures, files")
+    parser.add_argument("--method", choices=("paper", "lab", "both"), default="both",
+                        help="the paper's method, the lab's (app/experiments/methods.py), or both side by side "
+                             "(default); each into DIR/<method>/")
     parser.add_argument("--quick", action="store_true", help="fewer steps and networks, the same pipeline (about 5 s)")
     parser.add_argument("--seed", type=seed_int, default=None, help=f"root seed (default: the plan's, {FULL.seed})")
     parser.add_argument("--seeds", default=None, metavar="S1,S2,...",
@@ -33,6 +37,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--extend-from", type=float, default=None, metavar="DEG",
                         help=f"the smallest turn fitted as +-DEG (in (0, 15]; default: the plan's, "
                              f"{FULL.extend_from:g})")
+    parser.add_argument("--input-scaling", type=float, default=None, metavar="F",
+                        help=f"x the paper's +-0.2 input weights (the paper's method: 1; the lab's: {FULL.input_scaling:g})")
+    parser.add_argument("--drift", type=float, default=None, metavar="DEG",
+                        help=f"the student's exploration drift in E3 and E4 (the paper's method: 0; the lab's: "
+                             f"{FULL.student_drift_deg:g}; 0: no second run)")
+    add_teacher_arguments(parser, default_note="the method's: left for the lab's, none for the paper's")
     parser.add_argument("--ridge", type=float, default=None, metavar="L",
                         help=f"per-sample ridge of every fitted readout (default: the plan's, {FULL.ridge:g})")
     parser.add_argument("--workers", type=int, default=None,
@@ -52,15 +62,10 @@ def run(args: argparse.Namespace) -> int:
         seeds = check_option("--seeds", parse_seeds, args.seeds)
     if args.seed is not None:
         plan = replace(plan, seed=args.seed)
-    if args.label_samples is not None:
-        plan = replace(plan, label_samples=args.label_samples)
-    if args.extend_saturated is not None:
-        if args.extend_saturated != 0:
-            check_option("--extend-saturated", check_extended_target, args.extend_saturated, note=" (0: off)")
-        plan = replace(plan, extend_saturated=args.extend_saturated)
-    if args.extend_from is not None:
-        check_option("--extend-from", check_extend_from, args.extend_from)
-        plan = replace(plan, extend_from=args.extend_from)
+    methods = ("paper", "lab") if args.method == "both" else (args.method,)
+    single = _method_overrides(args)
+    if single and len(methods) > 1:
+        raise UsageError(f"{', '.join(single)} change(s) one method: give --method paper or --method lab with them")
     if args.ridge is not None:
         if not args.ridge >= 0:       # also refuses nan
             raise UsageError(f"--ridge must be a non-negative number, got {args.ridge!r}")
@@ -69,42 +74,82 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler:
         raise UsageError("give --workers or --scheduler, not both (the cluster has its own workers)")
-    from app.experiments.reproduce import run_reproduce
+    from app.experiments.methods import method_plan
+    from app.experiments.side_by_side import run_methods
 
+    plans = {methods[0]: replace(method_plan(plan, methods[0]), **single_fields(args))} if single else None
     if seeds is not None:
-        return _run_seeds(args, plan, seeds)
+        return _run_seeds(args, plan, seeds, methods, plans)
     with _bars(args) as bars, open_executor(args.scheduler, args.workers) as executor:
-        results = run_reproduce(args.out, plan, executor, progress=bars)
-    held = sum(c["required_held"] for c in results["claims"])
-    lines = [f"wrote {args.out}/report.md, results.json and {len(results.get('figures', []))} figures "
-             f"in {results['seconds']} s", f"claims meeting the requirement: {held}/{len(results['claims'])}"]
-    for c in results["claims"]:
-        lines.append(f"  [{'ok' if c['required_held'] else 'NO'}] {c['claim']}: {c['measured']} (required {c['required']})")
-    summary = {"out": args.out, "seconds": results["seconds"], "claims": results["claims"], "quick": args.quick}
+        combined = run_methods(args.out, plan, methods, executor, plans=plans, progress=bars)
+    lines = [f"wrote {args.out}/report.md and results.json ({', '.join(methods)} side by side) in {combined['seconds']} s"]
+    for m, results in combined["methods"].items():
+        held = sum(c["held"] for c in results["claims"])
+        lines.append(f"{m}'s method ({args.out}/{m}/): claims meeting the requirement: {held}/{len(results['claims'])}")
+        for c in results["claims"]:
+            lines.append(f"  [{'ok' if c['held'] else 'NO'}] {c['claim']}: {c['measured']} (required {c['required']}; "
+                         f"paper {c['paper']})")
+    summary = {"out": args.out, "seconds": combined["seconds"], "quick": args.quick,
+               "methods": {m: {"claims": r["claims"], "seconds": r["seconds"]} for m, r in combined["methods"].items()}}
     emit(summary, "\n".join(lines), as_json=args.json)
     return 0
 
 
-def _run_seeds(args: argparse.Namespace, plan, seeds: list[int]) -> int:
+def _method_overrides(args: argparse.Namespace) -> list[str]:
+    """The options given that set a field the two methods differ in."""
+    named = {"--label-samples": args.label_samples, "--extend-saturated": args.extend_saturated,
+             "--extend-from": args.extend_from, "--input-scaling": args.input_scaling, "--drift": args.drift,
+             "--escape-side": args.escape_side}
+    return [k for k, v in named.items() if v is not None] + (["--teacher-param"] if args.teacher_param else [])
+
+
+def single_fields(args: argparse.Namespace) -> dict:
+    """The plan fields one method's options set, each checked (UsageError naming the option)."""
+    fields: dict = {}
+    if args.label_samples is not None:
+        fields["label_samples"] = args.label_samples
+    if args.extend_saturated is not None:
+        if args.extend_saturated != 0:
+            check_option("--extend-saturated", check_extended_target, args.extend_saturated, note=" (0: off)")
+        fields["extend_saturated"] = args.extend_saturated
+    if args.extend_from is not None:
+        check_option("--extend-from", check_extend_from, args.extend_from)
+        fields["extend_from"] = args.extend_from
+    for option, name, value in (("--input-scaling", "input_scaling", args.input_scaling),
+                                ("--drift", "student_drift_deg", args.drift)):
+        if value is not None:
+            if not (value >= 0 and value < float("inf")):
+                raise UsageError(f"{option} must be a finite number >= 0, got {value!r}")
+            fields[name] = value
+    teacher = teacher_overrides(args)
+    if "escape_side_after_capture" in teacher:
+        fields["escape_side_after_capture"] = teacher.pop("escape_side_after_capture")
+    if teacher:
+        fields["teacher_params"] = tuple(sorted(teacher.items()))
+    return fields
+
+
+def _run_seeds(args: argparse.Namespace, plan, seeds: list[int], methods, plans) -> int:
     from app.experiments.seeds import against_no_collisions, pooled_counts, run_seeds
 
     with _bars(args) as bars, open_executor(args.scheduler, args.workers) as executor:
-        by_seed = run_seeds(args.out, plan, seeds, executor, progress=bars,
+        by_seed = run_seeds(args.out, plan, seeds, executor, methods=methods, plans=plans, progress=bars,
                             at_once=len(seeds) if args.scheduler else 1)
     lines = [f"wrote {args.out}/seed_S for root seeds {', '.join(map(str, seeds))}, and {args.out}/seeds.md"]
-    for seed, run in by_seed.items():
-        held = sum(c["required_held"] for c in run["claims"])
-        failed = [c["claim"] + (" (INASY 0)" if against_no_collisions(c) else "")
-                  for c in run["claims"] if not c["required_held"]]
-        lines.append(f"  seed {seed}: {held}/{len(run['claims'])} claims meeting the requirement in {run['seconds']} s"
-                     + (f"; not: {'; '.join(failed)}" if failed else ""))
-    pooled = pooled_counts({seed: run["claims"] for seed, run in by_seed.items()})
-    if pooled:
-        lines.append("collision claims pooled over the seeds:")
-    for row in pooled:
-        lines.append(f"  [{'ok' if row['held'] else 'NO'}] {row['claim']}: RECNA {row['RECNA']} vs INASY {row['INASY']} "
-                     f"(required RECNA <= {row['bar']:g} x INASY; p at the bar {row['p_value_at_bar']:.2g})")
-    summary = {"out": args.out, "quick": args.quick, "pooled": pooled,
+    pooled_by_method = {}
+    for m in methods:
+        lines.append(f"{m}'s method:")
+        for seed, run in by_seed.items():
+            claims = run["methods"][m]["claims"]
+            held = sum(c["held"] for c in claims)
+            failed = [c["claim"] + (" (INASY 0)" if against_no_collisions(c) else "") for c in claims if not c["held"]]
+            lines.append(f"  seed {seed}: {held}/{len(claims)} claims meeting the requirement"
+                         + (f"; not: {'; '.join(failed)}" if failed else ""))
+        pooled = pooled_by_method[m] = pooled_counts({s: run["methods"][m]["claims"] for s, run in by_seed.items()})
+        for row in pooled:
+            lines.append(f"  pooled [{'ok' if row['held'] else 'NO'}] {row['claim']}: RECNA {row['RECNA']} vs INASY "
+                         f"{row['INASY']} (required RECNA <= {row['bar']:g} x INASY; p at the bar {row['p_value_at_bar']:.2g})")
+    summary = {"out": args.out, "quick": args.quick, "pooled": pooled_by_method,
                "seeds": {str(s): run for s, run in by_seed.items()}}
     emit(summary, "\n".join(lines), as_json=args.json)
     return 0

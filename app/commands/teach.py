@@ -6,6 +6,7 @@ import argparse
 from typing import Callable
 
 from app.episode import run_generators
+from app.errors import UsageError
 from app.learn import learn
 from app.output import emit, progress
 from sim import RobotParams, Simulator
@@ -41,18 +42,64 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", required=True, type=seed_int, metavar="S", help="seed of the run")
     parser.add_argument("--out", required=True, metavar="TEACHER.npz", help="where to save the teacher")
     parser.add_argument("--from", dest="start", metavar="TEACHER.npz", help="go on learning from this teacher")
+    add_teacher_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
 
+ESCAPE_SIDES = {"left": 1.0, "right": -1.0, "none": 0.0}
+
+
+def add_teacher_arguments(parser: argparse.ArgumentParser, *, default_note: str = "the teacher's default") -> None:
+    """``--escape-side`` and ``--teacher-param NAME=VALUE`` (any ``teacher.InasyParams`` field)."""
+    parser.add_argument("--escape-side", choices=tuple(ESCAPE_SIDES), default=None,
+                        help=f"the teacher's escape side after a capture (left: the lab's rule; none: no rule, "
+                             f"as conditioning gives it, the paper's teacher; default: {default_note})")
+    parser.add_argument("--teacher-param", action="append", default=[], metavar="NAME=VALUE",
+                        help="set one INASY parameter (teacher.InasyParams, e.g. eta_av=0.4); repeatable")
+
+
+def teacher_overrides(args: argparse.Namespace) -> dict[str, float]:
+    """The INASY parameters ``--escape-side`` and ``--teacher-param`` set, checked by building
+    ``InasyParams`` from them (UsageError naming the option otherwise)."""
+    out: dict[str, float] = {}
+    for item in args.teacher_param:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise UsageError(f"--teacher-param: expected NAME=VALUE, got {item!r}")
+        try:
+            value = float(text)
+        except ValueError:
+            raise UsageError(f"--teacher-param {name}: expected a number, got {text!r}") from None
+        default = getattr(InasyParams(), name, None)
+        if isinstance(default, int):          # bool and int fields take whole numbers (0 / 1 for a bool)
+            if not value.is_integer() or (isinstance(default, bool) and value not in (0, 1)):
+                raise UsageError(f"--teacher-param {name}: expected {'0 or 1' if isinstance(default, bool) else 'a whole number'}, "
+                                 f"got {text!r}")
+            value = bool(value) if isinstance(default, bool) else int(value)
+        out[name] = value
+    if args.escape_side is not None:
+        out["escape_side_after_capture"] = ESCAPE_SIDES[args.escape_side]
+    try:
+        InasyParams.from_dict(out)
+    except (TypeError, ValueError) as exc:
+        raise UsageError(f"--teacher-param: {exc}") from None
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
+    overrides = teacher_overrides(args)
     world = load_world(args.world)
     sim = Simulator(world, RobotParams())
     sim_rng, ctrl_rng = run_generators(args.seed)
     if args.start:
+        if overrides:
+            raise UsageError("--escape-side and --teacher-param set a new teacher's parameters; a teacher given "
+                             "with --from keeps its own")
         inasy = load_teacher(args.start, rng=ctrl_rng)
         history = list(inasy.meta.get("history", []))
     else:
-        inasy = Inasy(InasyParams(), rng=ctrl_rng)
+        inasy = Inasy(InasyParams.from_dict(overrides), rng=ctrl_rng)
         history = []
     before = inasy.steps_learned
     with progress(args.steps, f"teach {world.name}") as bar:
@@ -61,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
     save_teacher(inasy, args.out, seed=args.seed, world_name=world.name, steps_learned=inasy.steps_learned,
                  extra={"history": history})
     summary = {"world": world.name, "seed": args.seed, "out": str(args.out), "from": args.start,
+               "params": inasy.params.to_dict(),
                "steps_learned_before": before, "steps_learned": inasy.steps_learned, **curve.summary()}
     human = (f"teacher learned {curve.steps:,} steps in {world.name} (seed {args.seed}; "
              f"{inasy.steps_learned:,} in all) in {curve.result.seconds:.2f} s -> {args.out}\n"

@@ -21,7 +21,7 @@ class Plan:
             a loop that passes few targets or does not, so one network's captures are a draw
             (14-310 within root seed 2, README "Under other root seeds"); INASY gets as many
             runs. Network 0 is the one plotted and the one tested in E4.
-        e1_more_teachers: further E1 teachers (learning seeds ``seed + 11 + j``), each with its own
+        e1_more_teachers: further E1 teachers (roles "learn E1" and "demo E1" with j >= 1), each with its own
             demonstration and the same E1 tests as the first (``teacher_runs`` INASY runs,
             ``networks`` RECNA1 networks): the E1 comparison pooled over teachers, reported beside
             the claims. One teacher that almost never collides makes its own bar nearly 0.
@@ -54,7 +54,13 @@ class Plan:
             captures and the E1 long test (docs/reservoir.md, "Ridge").
         student_drift_deg: the exploration drift (std, degrees) of the second RECNA run in E3
             and E4; the report gives results without and with it (0 skips the second run).
-        seed: the root seed every other seed derives from.
+        escape_side_after_capture: the teacher's escape side after a capture (``teacher.InasyParams``;
+            +1 left, the lab's; 0 no rule, as conditioning gives it, the paper's teacher).
+        teacher_params: further ``InasyParams`` overrides, ``(name, value)`` pairs (``recna reproduce
+            --teacher-param NAME=VALUE``).
+        method: which method this plan is (``app.experiments.methods``): "lab", "paper" or a
+            variant's name; only a label.
+        seed: the root seed every random role derives from (``app.experiments.roles``).
     """
 
     learn_e1_steps: int = 30_000
@@ -73,10 +79,17 @@ class Plan:
     extend_from: float = 10.0
     ridge: float = 1e-6
     student_drift_deg: float = 1.0
+    escape_side_after_capture: float = 1.0
+    teacher_params: tuple[tuple[str, float], ...] = ()
+    method: str = "lab"
     seed: int = 2009
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def teacher(self) -> dict[str, float]:
+        """The ``InasyParams`` overrides of this plan's teachers."""
+        return {"escape_side_after_capture": self.escape_side_after_capture, **dict(self.teacher_params)}
 
 
 FULL = Plan()

@@ -32,9 +32,12 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
              + (f"Labels of at least {p.get('extend_from', 14.9):g} degrees (the teacher's hard turns) are fitted "
                 f"as +-{p['extend_saturated']:g} (the controller still clips to 15; docs/reservoir.md, "
                 "\"Saturated targets\"). " if p.get("extend_saturated") else "")
-             + "INASY uses its default parameters (docs/teacher.md), including a fixed escape "
-             "side after a capture. "
-             f"Total time {results.get('seconds', '?')} s. A rerun with the same plan gives the same numbers; "
+             + (f"INASY uses the parameters of docs/teacher.md" + (
+                 ", with a fixed escape side after a capture. " if p.get("escape_side_after_capture", 1.0) else
+                 ", without the rule of a fixed escape side after a capture (the side comes from the threat's bearing). "))
+             + (f"Teacher overrides: {dict(map(tuple, p['teacher_params']))}. " if p.get("teacher_params") else "")
+             + (f"Method: {p['method']} (app/experiments/methods.py). " if p.get("method") else "")
+             + f"Total time {results.get('seconds', '?')} s. A rerun with the same plan gives the same numbers; "
              "another root seed is another draw of teachers, networks and tests "
              "(`recna reproduce --seeds S1,S2,...` reruns the whole run under several and tabulates the claims).", ""]
     lines += ["## Claims", "", "| claim | measured | required | held | goal | held |", "|---|---|---|---|---|---|"]
@@ -64,14 +67,16 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
     lines += _e1_teachers_section(results.get("e1_teachers"))
     t3 = results["table3"]
     lines += ["", f"## Table 3: trained in E1, tested in E2 ({p['short_test_steps']} steps, {p['networks']} networks)", "",
-              "| controller | collisions in E2, mean (SD) | paper | training NMSE in E1 (against the labels fitted), mean (SD) | paper | coverage of E2 |",
-              "|---|---|---|---|---|---|"]
+              "| controller | collisions in E2, mean (SD) | paper | training NMSE in E1 (against the labels fitted), mean (SD) | paper | "
+              "held-out NMSE (a second E1 demonstration's commands) | coverage of E2 |",
+              "|---|---|---|---|---|---|---|"]
     for config in ("RECNA1", "RECNA2", "RECNA3"):
         row = t3[config]
         pc, pn = PAPER["table3"][config]["e2_collisions"], PAPER["table3"][config]["e1_nmse"]
+        heldout = _ms(row["e1_nmse_heldout"], 4) if "e1_nmse_heldout" in row else "-"
         lines.append(f"| {config} | {_ms(row['e2_collisions'])} | {pc[0]} ({pc[1]}) | {_ms(row['e1_nmse'], 4)} | "
-                     f"{pn[0]} ({pn[1]}) | {row['e2_coverage']['mean']:.2f} |")
-    lines.append(f"| INASY (E1 teacher) | {_ms(t3['INASY']['e2_collisions'])} | - | - | - | - |")
+                     f"{pn[0]} ({pn[1]}) | {heldout} | {row['e2_coverage']['mean']:.2f} |")
+    lines.append(f"| INASY (E1 teacher) | {_ms(t3['INASY']['e2_collisions'])} | - | - | - | - | - |")
     t4 = results["table4"]
     lines += ["", f"## Table 4: E3, {p['long_test_steps']} steps", "",
               "| controller | collisions | paper | captures | paper | collisions within 20 steps after a capture |",
@@ -99,7 +104,7 @@ def render(results: dict[str, Any], figures: list[str]) -> str:
                   "regression cannot imitate (it averages it away). The RECNA + drift rows add such a drift "
                   "(an Ornstein-Uhlenbeck wander, time constant 50 steps) to RECNA's output. Network 0 is the one "
                   "in Fig. 5 and in E4; the claims compare the mean over the networks with INASY's mean over as "
-                  "many runs (the first is the one in Fig. 5; each further run k has the test seed + k), because "
+                  "many runs (the first is the one in Fig. 5; INASY's run k and network k meet the same test stream, role 'test E3' k), because "
                   "one deterministic network either settles into a loop that passes few targets or does not, and "
                   "one run of a teacher that collides a few times per 100,000 steps is a draw too."]
     e4 = results["e4"]

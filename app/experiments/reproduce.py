@@ -21,15 +21,11 @@ from app.compare import collisions_after_captures, reappearance_delays
 from app.experiments.plan import E2_GOAL, E2_REQUIRED, Plan
 from app.experiments.prepare import teach_and_record
 from app.experiments.report import excess_p_value
+from app.experiments.roles import role_seed
 from app.experiments.trials import fit_and_test, drive_trial
 from worlds.fileio import atomic_savez, atomic_write_bytes
 
 CONFIGS = ("RECNA1", "RECNA2", "RECNA3")
-
-
-def _seeds(plan: Plan) -> dict[str, int]:
-    base = plan.seed
-    return {"learn_E1": base + 1, "learn_E3": base + 3, "test": base + 100, "nets": base}
 
 
 Progress = Callable[[str, int, int, str], None]
@@ -41,17 +37,19 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
                   progress: Progress | None = None) -> dict[str, Any]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    seeds = _seeds(plan)
+    root = plan.seed
     started = time.perf_counter()
     tell = progress or (lambda _stage, _done, _total, _item: None)
 
-    prep_futures = {w: executor.submit(teach_and_record, w, learn_steps=getattr(plan, f"learn_{w.lower()}_steps"),
-                                       demo_steps=plan.demo_steps, seed=seeds[f"learn_{w}"], out_dir=str(out),
-                                       label_samples=plan.label_samples)
-                    for w in ("E1", "E3")}
-    more_futures = [executor.submit(teach_and_record, "E1", learn_steps=plan.learn_e1_steps, demo_steps=plan.demo_steps,
-                                    seed=seed, out_dir=str(_more_teachers_dir(out, j)), label_samples=plan.label_samples)
-                    for j, seed in enumerate(_more_teacher_seeds(plan))]
+    def teacher_job(world: str, j: int, folder: Path) -> Future:
+        return executor.submit(teach_and_record, world, learn_steps=getattr(plan, f"learn_{world.lower()}_steps"),
+                               demo_steps=plan.demo_steps, seed=role_seed(root, f"learn {world}", j),
+                               demo_seed=role_seed(root, f"demo {world}", j), out_dir=str(folder),
+                               label_samples=plan.label_samples, teacher_params=plan.teacher(),
+                               second_demo_seed=role_seed(root, f"second demo {world}", j) if j == 0 and world == "E1" else None)
+
+    prep_futures = {w: teacher_job(w, 0, out) for w in ("E1", "E3")}
+    more_futures = [teacher_job("E1", j + 1, _more_teachers_dir(out, j)) for j in range(plan.e1_more_teachers)]
     teachers = len(prep_futures) + len(more_futures)
     tell("teachers", 0, teachers, "")
     prep = {}
@@ -64,58 +62,67 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
         tell("teachers", len(prep) + len(more), teachers, f"E1 teacher {j + 2}")
     t1, d1 = prep["E1"]["teacher"], prep["E1"]["demo"]
     t3, d3 = prep["E3"]["teacher"], prep["E3"]["demo"]
-    test_seed = seeds["test"]
     short, long_ = plan.short_test_steps, plan.long_test_steps
+    e1_long_seed, e4_seed = role_seed(root, "test E1 long"), role_seed(root, "test E4")
 
-    def fit_spec(config: str) -> dict:
+    def test_seed(world: str, k: int) -> int:
+        return role_seed(root, f"test {world}", k)
+
+    def nets_seed(world: str, j: int = 0) -> int:
+        return role_seed(root, f"networks {world}", j)
+
+    def fit_spec(config: str, heldout: str | None = None) -> dict:
         spec = {"config": config, "input_scaling": plan.input_scaling, "ridge": plan.ridge,
                 "labels": "mean" if plan.label_samples else "commanded"}
+        if heldout:
+            spec["heldout_demo"] = heldout
         if not plan.extend_saturated:
             return spec
         return {**spec, "extend_saturated": plan.extend_saturated, "extend_from": plan.extend_from}
 
     jobs: dict[str, Future] = {}
-    jobs["inasy_e1_long"] = executor.submit(drive_trial, "E1", t1, steps=long_, seed=test_seed, record=True)
-    for k in range(plan.teacher_runs):
-        jobs[f"inasy_e1_short_{k}"] = executor.submit(drive_trial, "E1", t1, steps=short, seed=test_seed + 1 + k)
-        jobs[f"inasy_e2_short_{k}"] = executor.submit(drive_trial, "E2", t1, steps=short, seed=test_seed + 1 + k)
-    for config in CONFIGS:
+    jobs["inasy_e1_long"] = executor.submit(drive_trial, "E1", t1, steps=long_, seed=e1_long_seed, record=True)
+    for k in range(plan.teacher_runs):        # INASY's run k meets the test stream of network k
+        jobs[f"inasy_e1_short_{k}"] = executor.submit(drive_trial, "E1", t1, steps=short, seed=test_seed("E1", k))
+        jobs[f"inasy_e2_short_{k}"] = executor.submit(drive_trial, "E2", t1, steps=short, seed=test_seed("E2", k))
+    for config in CONFIGS:                    # network k of every configuration: the same random draws
         for k in range(plan.networks):
-            tests = [{"label": "E2", "world": "E2", "steps": short, "seed": test_seed + 1 + k, "record": k == 0}]
+            tests = [{"label": "E2", "world": "E2", "steps": short, "seed": test_seed("E2", k), "record": k == 0}]
             if config == "RECNA1":
-                tests.append({"label": "E1", "world": "E1", "steps": short, "seed": test_seed + 1 + k})
+                tests.append({"label": "E1", "world": "E1", "steps": short, "seed": test_seed("E1", k)})
             if config == "RECNA1" and k == 0:  # the network of the long E1 test: fitted once
-                tests.append({"label": "E1 long", "world": "E1", "steps": long_, "seed": test_seed,
+                tests.append({"label": "E1 long", "world": "E1", "steps": long_, "seed": e1_long_seed,
                               "record": True, "teacher": t1})
-            jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, fit_spec(config),
-                                                       seed=seeds["nets"], index=k, tests=tests)
+            jobs[f"{config}_net{k}"] = executor.submit(fit_and_test, d1, fit_spec(config, prep["E1"]["second_demo"]),
+                                                       seed=nets_seed("E1"), index=k, tests=tests)
     for j, made in enumerate(more):           # the same E1 tests for every further teacher
         for k in range(plan.teacher_runs):
             jobs[f"more{j}_inasy_{k}"] = executor.submit(drive_trial, "E1", made["teacher"], steps=short,
-                                                         seed=test_seed + 1 + k)
+                                                         seed=test_seed("E1", k))
         for k in range(plan.networks):
             jobs[f"more{j}_net{k}"] = executor.submit(
-                fit_and_test, made["demo"], fit_spec("RECNA1"), seed=seeds["nets"], index=k,
-                tests=[{"label": "E1", "world": "E1", "steps": short, "seed": test_seed + 1 + k}])
-    jobs["inasy_e3_long"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed, record=True)
-    for k in range(1, plan.e3_networks):       # INASY measured as often as the RECNA networks
-        jobs[f"inasy_e3_run{k}"] = executor.submit(drive_trial, "E3", t3, steps=long_, seed=test_seed + k)
+                fit_and_test, made["demo"], fit_spec("RECNA1"), seed=nets_seed("E1", j + 1), index=k,
+                tests=[{"label": "E1", "world": "E1", "steps": short, "seed": test_seed("E1", k)}])
+    for k in range(plan.e3_networks):         # INASY measured as often as the RECNA networks
+        jobs["inasy_e3_long" if k == 0 else f"inasy_e3_run{k}"] = executor.submit(
+            drive_trial, "E3", t3, steps=long_, seed=test_seed("E3", k), record=k == 0)
     e3_tests = []
     for suffix, drift in (("", 0.0), (" drift", plan.student_drift_deg)):
         if suffix and drift <= 0:
             continue
-        e3_tests += [{"label": "E3" + suffix, "world": "E3", "steps": long_, "seed": test_seed, "record": True,
+        e3_tests += [{"label": "E3" + suffix, "world": "E3", "steps": long_, "seed": test_seed("E3", 0), "record": True,
                       "teacher": t3, "drift_std": drift},
-                     {"label": "E4" + suffix, "world": "E4", "steps": plan.e4_steps, "seed": test_seed,
+                     {"label": "E4" + suffix, "world": "E4", "steps": plan.e4_steps, "seed": e4_seed,
                       "record": True, "probe_units": 7, "drift_std": drift}]
-    jobs["recna_e3"] = executor.submit(fit_and_test, d3, fit_spec("RECNA1"), seed=seeds["nets"], index=0,
+    e3_tests[0]["decode_target"] = True       # Fig. 6b: is a target in view, read from the states
+    jobs["recna_e3"] = executor.submit(fit_and_test, d3, fit_spec("RECNA1"), seed=nets_seed("E3"), index=0,
                                        tests=e3_tests)
     for k in range(1, plan.e3_networks):       # the others: the E3 tests only, nothing recorded
         jobs[f"recna_e3_net{k}"] = executor.submit(
-            fit_and_test, d3, fit_spec("RECNA1"), seed=seeds["nets"], index=k,
-            tests=[{"label": t["label"], "world": "E3", "steps": long_, "seed": test_seed, "drift_std": t["drift_std"]}
-                   for t in e3_tests if t["world"] == "E3"])
-    jobs["inasy_e4"] = executor.submit(drive_trial, "E4", t3, steps=plan.e4_steps, seed=test_seed, record=True)
+            fit_and_test, d3, fit_spec("RECNA1"), seed=nets_seed("E3"), index=k,
+            tests=[{"label": t["label"], "world": "E3", "steps": long_, "seed": test_seed("E3", k),
+                    "drift_std": t["drift_std"]} for t in e3_tests if t["label"].startswith("E3")])
+    jobs["inasy_e4"] = executor.submit(drive_trial, "E4", t3, steps=plan.e4_steps, seed=e4_seed, record=True)
 
     names = {fut: name for name, fut in jobs.items()}
     done: dict[str, Any] = {}
@@ -132,10 +139,6 @@ def run_reproduce(out_dir: str | Path, plan: Plan, executor: Executor, *,
     write_report(out, results, traces)
     atomic_write_bytes(out / "results.json", (json.dumps(results, indent=2, default=_jsonable) + "\n").encode())
     return results
-
-
-def _more_teacher_seeds(plan: Plan) -> list[int]:
-    return [plan.seed + 11 + j for j in range(plan.e1_more_teachers)]
 
 
 def _more_teachers_dir(out: Path, j: int) -> Path:
@@ -197,6 +200,8 @@ def summarise(plan: Plan, prep: dict, done: dict, more: list[dict] | None = None
         e2 = [_test(n, "E2") for n in nets]
         table3[config] = {"e2_collisions": _mean_sd([t["collisions"] for t in e2]),
                           "e1_nmse": _mean_sd([n["nmse"] for n in nets]),
+                          "e1_nmse_heldout": _mean_sd([n["nmse_heldout"] for n in nets]),
+                          "e1_nmse_train_commands": _mean_sd([n["nmse_train_commands"] for n in nets]),
                           "e2_coverage": _mean_sd([t["coverage"] for t in e2])}
         if config == "RECNA1":
             traces["fig4_recna1_e2_poses"] = e2[0]["poses"]
@@ -211,6 +216,7 @@ def summarise(plan: Plan, prep: dict, done: dict, more: list[dict] | None = None
     traces["fig5_inasy_e3_poses"] = inasy_e3["poses"][:plan.short_test_steps]
     for run in (inasy_e3, recna_e3):
         run["collisions_after_captures"] = collisions_after_captures(run["collision_steps"], run["capture_steps"])
+    r["target_decoder"] = recna_e3.pop("target_decoder", None)
     r["table4"] = {"INASY": _strip(inasy_e3), "RECNA": _strip(recna_e3),
                    "RECNA_fit": {k: v for k, v in done["recna_e3"].items() if k != "tests"}}
     inasy_runs = [inasy_e3] + [done[f"inasy_e3_run{k}"] for k in range(1, plan.e3_networks)]
@@ -267,9 +273,9 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
     """Each claim of the issue's table: the measured value, the requirement, the goal, held or not."""
     claims = []
 
-    def claim(name, measured, required, goal, held_required, held_goal, counts=None):
-        entry = {"claim": name, "measured": measured, "required": required, "goal": goal,
-                 "required_held": bool(held_required), "goal_held": bool(held_goal)}
+    def claim(name, measured, required, goal, held_required, held_goal, counts=None, *, paper):
+        entry = {"claim": name, "paper": paper, "measured": measured, "required": required, "goal": goal,
+                 "required_held": bool(held_required), "goal_held": bool(held_goal), "held": bool(held_required)}
         if counts is not None:
             # (RECNA's events, INASY's, the bar's ratio[, RECNA's exposure in INASY's]): how likely
             # a split this uneven is if RECNA's rate sat exactly at the bar (report.excess_p_value).
@@ -286,25 +292,37 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
           "RECNA1 <= 1.5 x INASY", "0 for every network",
           recna_mean <= 1.5 * inasy_mean, max(e1["RECNA1_networks"]["values"]) == 0,
           counts=(round(sum(e1["RECNA1_networks"]["values"])), round(sum(e1["INASY_runs"]["values"])), 1.5)
-          if len(e1["RECNA1_networks"]["values"]) == len(e1["INASY_runs"]["values"]) else None)
+          if len(e1["RECNA1_networks"]["values"]) == len(e1["INASY_runs"]["values"]) else None,
+          paper="RECNA1 0 for each of 10 networks (INASY not given)")
     long_ = r["e1_long"]
     claim("E1 long test: RECNA1 collides less than INASY (paper: 0 vs 8 in 100,000 steps)",
           f"RECNA1 {long_['RECNA1']['collisions']} vs INASY {long_['INASY']['collisions']}",
           "RECNA1 <= 1.5 x INASY", "RECNA1 0",
           long_["RECNA1"]["collisions"] <= 1.5 * long_["INASY"]["collisions"], long_["RECNA1"]["collisions"] == 0,
-          counts=(long_["RECNA1"]["collisions"], long_["INASY"]["collisions"], 1.5))
+          counts=(long_["RECNA1"]["collisions"], long_["INASY"]["collisions"], 1.5), paper="RECNA1 0 vs INASY 8")
     t3 = r["table3"]
     for config in CONFIGS:
         m, req, goal = t3[config]["e2_collisions"]["mean"], E2_REQUIRED[config], E2_GOAL[config]
         claim(f"E2: {config} mean collisions per short test", f"{m:.2f}", f"<= {req:g}", f"<= {goal:g}",
-              m <= req, m <= goal)
+              m <= req, m <= goal, paper=f"{goal:g}")
+    means = [t3[c]["e2_collisions"]["mean"] for c in CONFIGS]
+    claim("E2: multiple timescales lower collisions (RECNA3 < RECNA2 < RECNA1)",
+          " / ".join(f"{m:.2f}" for m in reversed(means)), "RECNA2 and RECNA3 below RECNA1",
+          "RECNA3 < RECNA2 < RECNA1", means[1] < means[0] and means[2] < means[0], means[2] < means[1] < means[0],
+          paper="3.5 / 4.7 / 6.3")
+    nmses = [t3[c]["e1_nmse"]["mean"] for c in CONFIGS]
+    claim("E1 training NMSE: multiple timescales lower it (RECNA3 < RECNA2 < RECNA1)",
+          " / ".join(f"{m:.3f}" for m in reversed(nmses)), "RECNA2 and RECNA3 below RECNA1",
+          "RECNA3 < RECNA2 < RECNA1", nmses[1] < nmses[0] and nmses[2] < nmses[0], nmses[2] < nmses[1] < nmses[0],
+          paper="0.758 / 0.774 / 0.786")
     for label, key in (("RECNA", "RECNA_networks"), ("RECNA with drift", "RECNA_drift_networks")):
         if key in r["table4"]:
             _e3_claims(claim, label, r["table4"]["INASY_runs"], r["table4"][key])
     s = r["smoothness"]
     if s["INASY"] is not None and s["RECNA1"] is not None:
         claim("Smoothness: RECNA1 roughness vs INASY (deg/step)", f"{s['RECNA1']:.3f} vs {s['INASY']:.3f}",
-              "below INASY", "half of INASY", s["RECNA1"] < s["INASY"], s["RECNA1"] <= 0.5 * s["INASY"])
+              "below INASY", "half of INASY", s["RECNA1"] < s["INASY"], s["RECNA1"] <= 0.5 * s["INASY"],
+              paper="\"much less noisy\" (Fig. 3)")
     for label, key in (("RECNA", "RECNA"), ("RECNA with drift", "RECNA_drift")):
         if key in r["e4"]:
             e4 = r["e4"][key]
@@ -313,7 +331,8 @@ def judge(r: dict[str, Any]) -> list[dict[str, Any]]:
                   f"{e4['captures']} captures, {e4['reappearances']} reappearances, mean "
                   f"{'-' if mean is None else round(mean)} steps to capture",
                   ">= 1 capture", "every reappearance captured", e4["captures"] >= 1,
-                  e4["reappearances"] > 0 and e4["not_yet_captured"] == 0)
+                  e4["reappearances"] > 0 and e4["not_yet_captured"] == 0,
+                  paper="tends towards the target (Fig. 6)" if key == "RECNA" else "-")
     return claims
 
 
@@ -328,8 +347,10 @@ def _e3_claims(claim, label: str, inasy: dict, networks: dict) -> None:
     cap_ratio = captures / inasy_captures if inasy_captures else float(captures > 0)
     claim(f"E3: {label} captures vs INASY", f"{captures:.1f} ({of}) vs {inasy_captures:.1f} ({of_runs})"
           + (f" ({cap_ratio:.0%})" if inasy_captures else " (INASY captured nothing)"),
-          ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9)
+          ">= 50 %", ">= 90 %", cap_ratio >= 0.5, cap_ratio >= 0.9,
+          paper="182 vs 186 (98 %; one network, one run)" if label == "RECNA" else "-")
     claim(f"E3: {label} collisions vs INASY", f"{collisions:.1f} ({of}) vs {inasy_collisions:.1f} ({of_runs})",
           "<= 2 x INASY", "<= INASY", collisions <= 2 * inasy_collisions, collisions <= inasy_collisions,
           # n networks against runs INASY runs of the same length: n / runs times INASY's exposure
-          counts=(round(sum(networks["collisions"]["values"])), round(sum(inasy["collisions"]["values"])), 2.0, n / runs))
+          counts=(round(sum(networks["collisions"]["values"])), round(sum(inasy["collisions"]["values"])), 2.0, n / runs),
+          paper="2 vs 4" if label == "RECNA" else "-")

@@ -36,23 +36,28 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def run_seeds(out_dir: str | Path, plan: Plan, seeds: Sequence[int], executor: Executor, *,
+              methods: Sequence[str] = ("paper", "lab"), plans: dict[str, Plan] | None = None,
               progress: Progress | None = None, at_once: int = 1) -> dict[int, dict[str, Any]]:
-    """``run_reproduce`` once per root seed (``plan`` with that seed) into ``out_dir/seed_S``;
-    writes the claims table. Returns ``{seed: {"claims": [...], "seconds": s}}`` in the order of
-    ``seeds``.
+    """``run_methods`` once per root seed (``plan`` with that seed) into ``out_dir/seed_S``;
+    writes the claims tables. Returns ``{seed: {"methods": {method: {"claims": [...], "seconds":
+    s}}, "seconds": s}}`` in the order of ``seeds``.
 
     ``at_once`` > 1 runs that many seeds' pipelines at the same time, all submitting to
     ``executor`` (for a cluster with more workers than one seed's stages keep busy); each run's
-    numbers are the same either way. ``progress`` is ``run_reproduce``'s: one after another its
-    stages are named ``"seed S: teachers"`` and so on; at once, a single stage ``"seeds"``
-    counts the jobs of every run together."""
+    numbers are the same either way. ``progress`` is ``run_methods``': one after another its
+    stages are named ``"seed S: <method>: teachers"`` and so on; at once, a single stage
+    ``"seeds"`` counts the jobs of every run together."""
+    from app.experiments.side_by_side import run_methods
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tell = progress or (lambda _stage, _done, _total, _item: None)
 
     def run(seed: int, tell_seed: Progress) -> dict[str, Any]:
-        results = run_reproduce(out / f"seed_{seed}", replace(plan, seed=seed), executor, progress=tell_seed)
-        return {"claims": results["claims"], "seconds": results["seconds"]}
+        combined = run_methods(out / f"seed_{seed}", replace(plan, seed=seed), methods, executor,
+                               plans=plans, progress=tell_seed)
+        return {"methods": {m: {"claims": r["claims"], "seconds": r["seconds"]} for m, r in combined["methods"].items()},
+                "seconds": combined["seconds"]}
 
     if at_once <= 1:
         by_seed = {seed: run(seed, lambda stage, *rest, s=seed: tell(f"seed {s}: {stage}", *rest)) for seed in seeds}
@@ -69,29 +74,32 @@ def run_seeds(out_dir: str | Path, plan: Plan, seeds: Sequence[int], executor: E
         with ThreadPoolExecutor(at_once) as runner:
             futures = {seed: runner.submit(run, seed, functools.partial(tell_all, seed)) for seed in seeds}
             by_seed = {seed: futures[seed].result() for seed in seeds}
-    claims = {seed: run["claims"] for seed, run in by_seed.items()}
-    atomic_write_bytes(out / "seeds.md", (seeds_report(claims, plan) + "\n").encode())
-    atomic_write_bytes(out / "seeds.json", (json.dumps({str(s): c for s, c in claims.items()}, indent=2) + "\n").encode())
+    atomic_write_bytes(out / "seeds.md", (seeds_report(by_seed, plan) + "\n").encode())
+    table = {str(s): {m: r["claims"] for m, r in run["methods"].items()} for s, run in by_seed.items()}
+    atomic_write_bytes(out / "seeds.json", (json.dumps(table, indent=2) + "\n").encode())
     return by_seed
 
 
-def seeds_report(by_seed: dict[int, list[dict]], plan: Plan) -> str:
-    """``seeds.md``: what was run, then :func:`claims_table`."""
+def seeds_report(by_seed: dict[int, dict[str, Any]], plan: Plan) -> str:
+    """``seeds.md``: what was run, then per method :func:`claims_table` and the pooled counts."""
     seeds = ", ".join(str(s) for s in by_seed)
-    return "\n".join([
+    methods = list(next(iter(by_seed.values()))["methods"]) if by_seed else []
+    lines = [
         "# RECNA: the section-4 claims under several root seeds", "",
-        f"Root seeds {seeds}; each run as `recna reproduce --seed S` with this plan otherwise "
-        f"({plan.networks} networks per configuration, {plan.e3_networks} in E3, tests of "
-        f"{plan.short_test_steps} and {plan.long_test_steps} steps). Each seed's own report is in "
-        "`seed_S/report.md`. A cell says whether the claim's requirement held under that seed.", "",
-        claims_table(by_seed), "",
-        _zero_reference_summary(by_seed), "",
-        "## Collision claims pooled over the seeds", "",
-        "Each seed has its own teachers (learning seeds root + 1 in E1, root + 3 in E3), networks and tests. Summed over "
-        "the seeds, RECNA's and INASY's collisions in the same tests are held to the claim's bar; p is the "
-        "one-sided binomial test of the report (how likely a split this uneven or more is if RECNA's rate "
-        "sat exactly at the bar).", "",
-        pooled_counts_table(by_seed)])
+        f"Root seeds {seeds}; each run as `recna reproduce --seed S --method {'both' if len(methods) > 1 else methods[0]}` "
+        f"with this plan otherwise ({plan.networks} networks per configuration, {plan.e3_networks} in E3, tests of "
+        f"{plan.short_test_steps} and {plan.long_test_steps} steps). Each seed's own reports are in "
+        "`seed_S/report.md` (side by side) and `seed_S/<method>/report.md`. A cell says whether the claim's "
+        "requirement held under that seed. Every random role (teachers, demonstrations, networks, tests) is a named "
+        "child of the root seed's SeedSequence (`app/experiments/roles.py`), so no two seeds share one.", ""]
+    for m in methods:
+        claims = {s: run["methods"][m]["claims"] for s, run in by_seed.items()}
+        lines += [f"## The {m} method", "", claims_table(claims), "", _zero_reference_summary(claims), "",
+                  f"### Collision claims pooled over the seeds ({m})", "",
+                  "Summed over the seeds, RECNA's and INASY's collisions in the same tests are held to the claim's "
+                  "bar; p is the one-sided binomial test of the report (how likely a split this uneven or more is "
+                  "if RECNA's rate sat exactly at the bar).", "", pooled_counts_table(claims), ""]
+    return "\n".join(lines).rstrip()
 
 
 def claims_table(by_seed: dict[int, list[dict]]) -> str:

@@ -34,32 +34,64 @@ def model_config(spec: dict[str, Any], input_dim: int = 34) -> ESNConfig:
 def fit_model(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
               out_path: str | None = None) -> dict[str, Any]:
     """Fit one reservoir (``spec`` plus ``seed``/``index``) on a demonstration's inputs -> turn
-    (``spec["labels"]``: ``"commanded"``, the default, or ``"mean"``, see ``app.demo``)."""
+    (``spec["labels"]``: ``"commanded"``, the default, or ``"mean"``, see ``app.demo``).
+
+    ``spec["memoryless"]``: fit the readout on the 34 inputs alone (``app.memoryless``; seed and
+    index are then unused). Returns ``nmse``, eq. (5) in-sample: against the targets fitted, on the
+    training run's noisy states after the washout (what the paper reports). With
+    ``spec["heldout_demo"]`` (a second demonstration by the same teacher) also ``nmse_heldout``:
+    the controller's output (noise-free, from x = 0, clipped to the actuator's 15 degrees) against
+    that demonstration's recorded commands after the washout, and ``nmse_train_commands``: the
+    same on the training demonstration (for the lab's targets, which are not the commands).
+    """
     from app.demo import load_demo
     from app.recna import training_targets
 
     demo = load_demo(demo_path)
-    esn = ESN(model_config(spec, demo.inputs.shape[1]), seed=seed, index=index)
     targets = training_targets(demo, labels=spec.get("labels", "commanded"), extend_to=spec.get("extend_saturated"),
                                extend_from=spec.get("extend_from"))
+    washout, ridge = int(spec.get("washout", 100)), float(spec.get("ridge", 1e-6))
     started = time.perf_counter()
-    nmse = esn.fit(demo.inputs, targets, washout=int(spec.get("washout", 100)),
-                   ridge=float(spec.get("ridge", 1e-6)), state_noise=float(spec.get("state_noise", 1e-6)))
+    if spec.get("memoryless"):
+        from app.memoryless import fit_linear, save_linear
+
+        model, nmse = fit_linear(demo.inputs, targets, washout=washout, ridge=ridge)
+        if out_path:
+            save_linear(model, out_path, training={"washout": washout, "ridge": ridge, "labels": spec.get("labels")})
+    else:
+        model = ESN(model_config(spec, demo.inputs.shape[1]), seed=seed, index=index)
+        nmse = model.fit(demo.inputs, targets, washout=washout, ridge=ridge,
+                         state_noise=float(spec.get("state_noise", 1e-6)))
+        if out_path:
+            model.save(out_path)
     seconds = time.perf_counter() - started
-    if out_path:
-        esn.save(out_path)
-    return {"nmse": float(nmse), "fit_seconds": seconds, "path": out_path, "index": index}
+    out = {"nmse": float(nmse), "fit_seconds": seconds, "path": out_path, "index": index}
+    if spec.get("heldout_demo"):
+        out["nmse_heldout"] = _command_nmse(model, load_demo(spec["heldout_demo"]), washout)
+        out["nmse_train_commands"] = _command_nmse(model, demo, washout)
+    return out
+
+
+def _command_nmse(model, demo, washout: int, max_turn: float = 15.0) -> float:
+    from reservoir.metrics import nmse
+
+    turns = np.clip(np.asarray(model.predict(demo.inputs), dtype=np.float64), -max_turn, max_turn)
+    return float(nmse(demo.labels("commanded")[washout:], turns[washout:]))
 
 
 def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: bool = False,
                     teacher_for_comparison: str | None = None, probe_units: int = 0,
-                    drift_std: float = 0.0) -> dict[str, Any]:
+                    drift_std: float = 0.0, decode_target: bool = False) -> dict[str, Any]:
     """Run a frozen controller (``"reflex"``, a teacher file or a model file) in ``world``.
 
     Returns the run summary; with ``record`` also ``poses`` and ``turns``; with
     ``teacher_for_comparison`` the NMSE of this controller's turn against what that teacher
     would command on the same inputs, and both roughnesses; with ``probe_units`` the
-    activations of that many randomly chosen reservoir units.
+    activations of that many randomly chosen reservoir units; with ``decode_target`` (a
+    reservoir controller) the held-out accuracy of a linear "target in view" decoder from its
+    states and from its inputs (``app.experiments.decoder``). Generators: the run's simulator and
+    controller streams (``run_generators(seed)``), the shadow teacher's and the probe's choice are
+    the 5th and 6th children of ``SeedSequence(seed)``.
     """
     sim = Simulator(load_world(world))
     sim_rng, ctrl_rng = run_generators(seed)
@@ -71,13 +103,19 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
     watchers = []
     shadow = None
     if teacher_for_comparison:
-        shadow = TeacherShadow(load_controller(teacher_for_comparison, rng=np.random.default_rng(seed + 1)), steps)
+        shadow = TeacherShadow(load_controller(teacher_for_comparison, rng=_child(seed, 4)), steps)
         watchers.append(shadow)
     probe = None
     if probe_units and hasattr(ctrl, "esn"):
-        units = np.sort(np.random.default_rng(seed).choice(ctrl.esn.size, probe_units, replace=False))
+        units = np.sort(_child(seed, 5).choice(ctrl.esn.size, probe_units, replace=False))
         probe = _UnitProbe(ctrl, units, steps)
         watchers.append(probe)
+    decoder = None
+    if decode_target and getattr(getattr(ctrl, "esn", None), "size", 0):
+        from app.experiments.decoder import TargetInView
+
+        decoder = TargetInView(ctrl, steps)
+        watchers.append(decoder)
     result = run_episode(sim, ctrl, steps, sim_rng, watchers=watchers,
                          record=record or shadow is not None)
     out: dict[str, Any] = {"world": world, "controller": controller, "seed": seed, "drift_std": drift_std,
@@ -92,7 +130,14 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
     if probe is not None:
         out["units"] = probe.units.tolist()
         out["unit_traces"] = probe.traces[:result.steps]
+    if decoder is not None:
+        out["target_decoder"] = decoder.report()
     return out
+
+
+def _child(seed: int, k: int) -> np.random.Generator:
+    """A generator on the ``k``-th child of ``SeedSequence(seed)`` (``spawn(n)[k]`` for any n > k)."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
 
 
 def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
@@ -108,7 +153,8 @@ def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
                                    record=bool(t.get("record", False)),
                                    teacher_for_comparison=t.get("teacher"),
                                    probe_units=int(t.get("probe_units", 0)),
-                                   drift_std=float(t.get("drift_std", 0.0)))
+                                   drift_std=float(t.get("drift_std", 0.0)),
+                                   decode_target=bool(t.get("decode_target", False)))
                    for t in tests]
     label = f"{spec.get('config', 'custom')} network {index} (seed {seed})"
     for test, result in zip(tests, results):

@@ -17,12 +17,13 @@ import numpy as np
 from reservoir.metrics import nmse
 from reservoir.ridge import RidgeAccumulator
 from teacher.npzfile import read_npz, write_npz
+from worlds.errors import BadFileError
 
 FORMAT = "recna-memoryless"
 VERSION = 1
 
 
-class MemorylessFileError(ValueError):
+class MemorylessFileError(BadFileError):
     """A memoryless model file that cannot be used (one line)."""
 
 

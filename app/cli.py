@@ -6,7 +6,8 @@ Conventions every subcommand follows:
   prints one line ``recna <command>: error: <what, where>`` on
   stderr and exits with status 2, never a traceback;
 * ``--json`` prints one JSON object as the last line of stdout;
-* exit 0 on success.
+* exit 0 on success; Ctrl-C exits 130 and SIGTERM 143, each after the command's ``with``
+  blocks have closed (worker pools ended, temporary files removed).
 """
 
 from __future__ import annotations
@@ -14,10 +15,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
+import threading
 from types import ModuleType
 
-from app.errors import UsageError
+from app.errors import Terminated, UsageError
 from worlds.errors import BadFileError
 
 import app.commands as _commands_pkg
@@ -57,15 +60,23 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     module = by_name[args.command]
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     errors: tuple[type[BaseException], ...] = (UsageError, BadFileError, OSError) + tuple(getattr(module, "ERRORS", ()))
     try:
         return int(module.run(args) or 0)
     except errors as exc:
         print(f"recna {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"recna {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        terminated = isinstance(exc, Terminated)
+        print(f"recna {args.command}: {'terminated' if terminated else 'interrupted'}", file=sys.stderr)
+        return 128 + signal.SIGTERM if terminated else 130
+
+
+def _terminate(signum, frame) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)   # a second SIGTERM ends the process at once
+    raise Terminated()
 
 
 def _one_line(exc: BaseException) -> str:

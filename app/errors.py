@@ -3,6 +3,11 @@
 from typing import Any, Callable
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that a command ends as on Ctrl-C: ``with`` blocks
+    close (pools end their workers, atomic writes remove their temporary files)."""
+
+
 class UsageError(ValueError):
     """A bad command-line argument or combination of arguments."""
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import threading
+import time
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Iterator
 
@@ -22,21 +24,55 @@ def local_pool(workers: int | None = None) -> Iterator[Executor]:
     """A process pool of fresh (spawned) interpreters, each with one BLAS thread.
 
     Spawned rather than forked: the workers import numpy after the thread limits are set,
-    and no lock held by a parent thread is inherited.
+    and no lock held by a parent thread is inherited. The workers die with their parent
+    (:func:`exit_with_parent`), and when the block is left by an exception (an error, Ctrl-C,
+    SIGTERM) they are ended at once rather than left to finish their trials.
     """
     workers = workers or max(1, min(os.cpu_count() or 1, 8))
     saved = {k: os.environ.get(k) for k in _ONE_THREAD}
     os.environ.update(_ONE_THREAD)
     try:
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent)
+        try:
             yield pool
+        except BaseException:
+            stop_workers(pool)
+            raise
+        pool.shutdown(wait=True)
     finally:
         for key, value in saved.items():
             if value is None:
                 os.environ.pop(key, None)
             else:
                 os.environ[key] = value
+
+
+def exit_with_parent(poll_seconds: float = 0.5) -> None:
+    """A pool initializer: end this worker process as soon as its parent process is gone.
+
+    A killed parent (even by SIGKILL, which it cannot handle) would otherwise leave its idle
+    workers waiting on their task queue for ever, and with them multiprocessing's resource
+    tracker, which ends only when every process holding its pipe has. A daemon thread polls the
+    parent's id: when the parent dies the worker is re-parented, and it exits.
+    """
+    parent = multiprocessing.parent_process()
+    expected = parent.pid if parent is not None and parent.pid else os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == expected:
+            time.sleep(poll_seconds)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+def stop_workers(pool: ProcessPoolExecutor) -> None:
+    """End a local pool's workers now (running trials are abandoned) and shut it down."""
+    # ProcessPoolExecutor has no public way to end running workers before Python 3.14.
+    for process in list(getattr(pool, "_processes", {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 @contextlib.contextmanager

@@ -20,6 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from app.experiments.executors import exit_with_parent  # noqa: E402
 from docs.studies.common import add_run_arguments, one_blas_thread, teacher_and_demo  # noqa: E402
 
 
@@ -81,7 +82,7 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     one_blas_thread()
     seeds = [int(s) for s in a.seeds.split(",")]
-    with ProcessPoolExecutor(a.workers) as pool:
+    with ProcessPoolExecutor(a.workers, initializer=exit_with_parent) as pool:
         rows = list(pool.map(per_network, [(s, k, a) for s in seeds for k in range(a.nets)]))
     for rnd in range(a.rounds + 1):
         per_teacher = {s: sum(r[rnd][0] for ss, _, r in rows if ss == s) for s in seeds}

@@ -23,6 +23,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from app.experiments.executors import exit_with_parent  # noqa: E402
 from docs.studies.common import add_run_arguments, one_blas_thread, teacher_and_demo  # noqa: E402
 
 BASE = {"config": "RECNA1", "input_scaling": 3.0}
@@ -51,7 +52,7 @@ def main(argv=None) -> None:
     seeds = [int(s) for s in args.seeds.split(",")]
     settings = json.loads(args.settings)
     demos = {s: str(teacher_and_demo("E1", s, args.learn_steps, args.demo_steps, args.cache, args.label_samples)[1]) for s in seeds}
-    with ProcessPoolExecutor(args.workers) as pool:
+    with ProcessPoolExecutor(args.workers, initializer=exit_with_parent) as pool:
         for setting in settings:
             rows = list(pool.map(trial, [(setting, s, k, demos[s], args.test_steps)
                                          for s in seeds for k in range(args.first_net, args.first_net + args.nets)]))

@@ -20,6 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from app.experiments.executors import exit_with_parent  # noqa: E402
 from docs.studies.common import add_run_arguments, one_blas_thread, teacher_and_demo  # noqa: E402
 
 
@@ -60,7 +61,7 @@ def main(argv=None) -> None:
     drifts = [float(d) for d in a.drifts.split(",")]
     setting = json.loads(a.setting)
     totals: dict[str, list[int]] = {}
-    with ProcessPoolExecutor(a.workers) as pool:
+    with ProcessPoolExecutor(a.workers, initializer=exit_with_parent) as pool:
         for seed, out in pool.map(per_seed, [(s, setting, drifts, a) for s in seeds]):
             print("seed", seed, out, flush=True)
             for key, cell in out.items():

@@ -1,0 +1,1 @@
+"""One module per ``recna study`` sub-study (see ``app.commands.study``)."""

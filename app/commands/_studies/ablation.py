@@ -1,0 +1,58 @@
+"""``recna study ablation --seeds S1,S2,... --out DIR``: what each of the lab's changes buys."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+from app.commands.teach import positive_int
+from app.errors import UsageError, check_option
+from app.experiments.executors import open_executor
+from app.experiments.seeds import parse_seeds
+from app.output import StageBars, emit
+
+NAME = "ablation"
+HELP = ("The paper's method, the lab's, each change alone and a memoryless readout, over root seeds; "
+        "writes DIR/ablation.md and DIR/ablation.json with 95 % intervals.")
+
+SHOWN = ("E1 collisions per 10k", "E2 collisions per 10k", "E3 captures per 100k", "E3 collisions per 100k")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seeds", required=True, metavar="S1,S2,...", help="root seeds (each once)")
+    parser.add_argument("--out", required=True, metavar="DIR", help="folder for ablation.md, ablation.json, runs/")
+    parser.add_argument("--quick", action="store_true", help="tiny step and network counts (seconds a seed)")
+    parser.add_argument("--variant-seeds", type=positive_int, default=None, metavar="N",
+                        help="run every variant but paper and lab under the first N seeds only (default: all)")
+    parser.add_argument("--networks", type=positive_int, default=None, metavar="N",
+                        help="networks per configuration in E1/E2, and INASY runs (default 4)")
+    parser.add_argument("--e3-networks", type=positive_int, default=None, metavar="N",
+                        help="RECNA1 networks in E3, and INASY runs (default 4)")
+    parser.add_argument("--e3-steps", type=positive_int, default=None, metavar="N",
+                        help="steps of each E3 test (default 100000)")
+    parser.add_argument("--workers", type=positive_int, default=None, help="local worker processes (default: one per core)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run the trials on this Dask scheduler (tcp://host:port; the 'dask' extra); its "
+                             "workers must see DIR at the same path")
+    parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.experiments.ablation import QUICK_ABLATION, AblationPlan, run_ablation
+
+    seeds = check_option("--seeds", parse_seeds, args.seeds)
+    if args.workers is not None and args.scheduler:
+        raise UsageError("give --workers or --scheduler, not both (the cluster has its own workers)")
+    plan = QUICK_ABLATION if args.quick else AblationPlan()
+    for option, name in (("networks", "networks"), ("e3_networks", "e3_networks"), ("e3_steps", "e3_test_steps")):
+        if getattr(args, option) is not None:
+            plan = replace(plan, **{name: getattr(args, option)})
+    with StageBars(enabled=False if args.json else None) as bars, open_executor(args.scheduler, args.workers) as executor:
+        table = run_ablation(args.out, plan, seeds, executor, variant_seeds=args.variant_seeds, progress=bars)
+    lines = [f"wrote {args.out}/ablation.md and ablation.json: {len(table['variants'])} variants, root seeds "
+             f"{', '.join(map(str, seeds))}, {table['jobs']} jobs in {table['seconds']} s"]
+    for row in table["variants"]:
+        parts = [f"{name} {row['metrics'][name]['mean']:.2f}" for name in SHOWN]
+        lines.append(f"  {row['name']} ({row['seeds']} seeds): " + ", ".join(parts))
+    emit({"out": args.out, "quick": args.quick, **table}, "\n".join(lines), as_json=args.json)
+    return 0

@@ -1,0 +1,296 @@
+"""``recna study ablation``: what each of the lab's changes buys, with intervals over root seeds.
+
+Variants (``VARIANTS``): the paper's method and the lab's; each of the lab's changes
+(``app.experiments.methods.CHANGES``) added alone to the paper's and removed alone from the
+lab's; ``memoryless`` (a readout on the current 34 inputs, no reservoir, fitted as the paper's
+method fits) and ``memoryless-lab`` (fitted as the lab's). Per root seed the teachers and
+demonstrations are made once and shared by every variant that uses them: one E1 teacher (E1 has
+no targets, so the escape rule never acts), the E3 teacher with and without the escape rule (the
+same learning stream), each demonstration recorded with noise-averaged labels (the recording is
+otherwise the same, so the commanded-label variants fit the same run), a second E1 demonstration
+for held-out NMSE, and INASY's tests. A variant then costs only its fits and tests, and a job
+two variants share (the same fit and tests) runs once.
+
+Each root seed gives one value per metric and variant (the mean over its networks or runs).
+Intervals: a 95 % percentile bootstrap over root seeds (10,000 resamples of the seeds), and for a
+variant against its base method (``paper+X`` against ``paper``, ``lab-X`` against ``lab``) the
+same bootstrap of the per-seed differences, paired by root seed.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import Executor, Future, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from app.experiments.methods import CHANGES, change, method_plan
+from app.experiments.plan import FULL
+from app.experiments.prepare import teach_and_record
+from app.experiments.roles import ROLES, role_seed
+from app.experiments.trials import drive_trial, fit_and_test
+from worlds.fileio import atomic_write_bytes
+
+CONFIGS = ("RECNA1", "RECNA2", "RECNA3")
+VARIANTS: tuple[str, ...] = ("paper", "lab", *(f"paper+{c.name}" for c in CHANGES),
+                             *(f"lab-{c.name}" for c in CHANGES), "memoryless", "memoryless-lab")
+Progress = Callable[[str, int, int, str], None]
+
+
+@dataclass(frozen=True)
+class AblationPlan:
+    """Sizes of one root seed's share of the study (the paper's step counts by default).
+
+    Attributes:
+        networks: random reservoirs per configuration fitted on the E1 demonstration, each
+            tested for ``short_test_steps`` in E2 (and RECNA1 also in E1); INASY gets as many runs.
+        e3_networks: RECNA1 reservoirs fitted on the E3 demonstration, each tested for
+            ``e3_test_steps`` in E3; INASY gets as many runs.
+        label_samples: re-sensings of each demonstration step for the noise-averaged labels.
+        bootstrap: resamples of the root seeds for every interval.
+        size_scale: multiplies every preset's reservoir size (1: the paper's 400 / 400 / 600; the
+            quick plan's smaller reservoirs only check the pipeline).
+    """
+
+    learn_e1_steps: int = FULL.learn_e1_steps
+    learn_e3_steps: int = FULL.learn_e3_steps
+    demo_steps: int = FULL.demo_steps
+    short_test_steps: int = FULL.short_test_steps
+    e3_test_steps: int = FULL.long_test_steps
+    networks: int = 4
+    e3_networks: int = 4
+    label_samples: int = FULL.label_samples
+    ridge: float = FULL.ridge
+    bootstrap: int = 10_000
+    size_scale: float = 1.0
+
+
+QUICK_ABLATION = AblationPlan(learn_e1_steps=3000, learn_e3_steps=4000, demo_steps=1000, short_test_steps=400,
+                              e3_test_steps=1000, networks=1, e3_networks=1, label_samples=2, bootstrap=500,
+                              size_scale=0.1)
+
+
+def variant_fields(name: str) -> dict[str, Any]:
+    """What a variant fits and runs: labels, input scaling, extension, drift, E3 teacher, memory."""
+    memoryless = name.startswith("memoryless")
+    p = method_plan(FULL, "lab" if name == "memoryless-lab" else "paper" if memoryless else name)
+    return {"labels": "mean" if p.label_samples else "commanded", "input_scaling": p.input_scaling,
+            "extend_saturated": p.extend_saturated, "extend_from": p.extend_from, "drift": p.student_drift_deg,
+            "escape_side": p.escape_side_after_capture, "memoryless": memoryless}
+
+
+def base_of(name: str) -> str | None:
+    """The method a variant is compared with, paired by root seed (None for paper and lab)."""
+    if name.startswith("paper+") or name == "memoryless":
+        return "paper"
+    if name.startswith("lab-") or name == "memoryless-lab":
+        return "lab"
+    return None
+
+
+def describe_variant(name: str) -> str:
+    if name in ("paper", "lab"):
+        return "the paper's method" if name == "paper" else "the lab's method (all five changes)"
+    if name.startswith("memoryless"):
+        return f"no reservoir: the readout on the 34 current inputs, fitted as {base_of(name)}"
+    what = change(name.split("+", 1)[-1] if "+" in name else name.split("-", 1)[1]).what
+    return ("paper + " if name.startswith("paper+") else "lab without ") + what
+
+
+def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], executor: Executor, *,
+                 variants: Sequence[str] = VARIANTS, variant_seeds: int | None = None,
+                 progress: Progress | None = None) -> dict[str, Any]:
+    """Run every variant under ``seeds`` (``paper`` and ``lab`` under all of them, the others under
+    the first ``variant_seeds``); write ``ablation.md`` and ``ablation.json``; return the latter."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tell = progress or (lambda _stage, _done, _total, _item: None)
+    started = time.perf_counter()
+    limit = len(seeds) if variant_seeds is None else max(1, min(variant_seeds, len(seeds)))
+    runs_of = {v: list(seeds) if v in ("paper", "lab") else list(seeds[:limit]) for v in variants}
+    prep_jobs = {}
+    for root in seeds:
+        folder = out / "runs" / f"seed_{root}"
+        for key, world, escape in (("E1", "E1", 0.0), ("E3 paper", "E3", 0.0), ("E3 lab", "E3", 1.0)):
+            sub = folder / key.replace(" ", "_")
+            sub.mkdir(parents=True, exist_ok=True)
+            prep_jobs[root, key] = executor.submit(
+                teach_and_record, world, learn_steps=getattr(plan, f"learn_{world.lower()}_steps"),
+                demo_steps=plan.demo_steps, seed=role_seed(root, f"learn {world}", 0),
+                demo_seed=role_seed(root, f"demo {world}", 0), out_dir=str(sub), label_samples=plan.label_samples,
+                teacher_params={"escape_side_after_capture": escape},
+                second_demo_seed=role_seed(root, "second demo E1", 0) if world == "E1" else None)
+    prep = _collect(prep_jobs, "teachers", tell)
+    jobs: dict[str, Future] = {}
+
+    def submit(fn, *args, **kwargs) -> str:
+        key = json.dumps([fn.__name__, args, kwargs], sort_keys=True, default=str)
+        if key not in jobs:
+            jobs[key] = executor.submit(fn, *args, **kwargs)
+        return key
+
+    keys: dict[tuple, Any] = {}
+    for root in seeds:
+        keys[root, "INASY"] = _inasy_jobs(submit, plan, root, prep)
+    for v in variants:
+        for root in runs_of[v]:
+            keys[root, v] = _variant_jobs(submit, plan, root, prep, v)
+    done = _collect({k: f for k, f in jobs.items()}, "trials", tell)
+    per_seed = {(root, v): _seed_metrics(plan, done, keys[root, v], keys[root, "INASY"], v)
+                for v in variants for root in runs_of[v]}
+    table = summarise(plan, variants, runs_of, per_seed, seeds)
+    table["seconds"] = round(time.perf_counter() - started, 1)
+    table["jobs"] = len(jobs)
+    atomic_write_bytes(out / "ablation.json", (json.dumps(table, indent=2) + "\n").encode())
+    from app.experiments.ablation_report import render
+
+    atomic_write_bytes(out / "ablation.md", (render(table) + "\n").encode())
+    return table
+
+
+def _collect(futures: dict, stage: str, tell: Progress) -> dict:
+    names = {fut: key for key, fut in futures.items()}
+    results: dict = {}
+    tell(stage, 0, len(names), "")
+    for fut in as_completed(names):
+        results[names[fut]] = fut.result()
+        tell(stage, len(results), len(names), str(names[fut])[:40])
+    return results
+
+
+def _inasy_jobs(submit, plan: AblationPlan, root: int, prep: dict) -> dict[str, list[str]]:
+    short = plan.short_test_steps
+    t1 = prep[root, "E1"]["teacher"]
+    return {"E1": [submit(drive_trial, "E1", t1, steps=short, seed=role_seed(root, "test E1", k), record=True)
+                   for k in range(plan.networks)],
+            "E2": [submit(drive_trial, "E2", t1, steps=short, seed=role_seed(root, "test E2", k))
+                   for k in range(plan.networks)],
+            **{f"E3 {side}": [submit(drive_trial, "E3", prep[root, f"E3 {side}"]["teacher"], steps=plan.e3_test_steps,
+                                     seed=role_seed(root, "test E3", k)) for k in range(plan.e3_networks)]
+               for side in ("paper", "lab")}}
+
+
+def _variant_jobs(submit, plan: AblationPlan, root: int, prep: dict, variant: str) -> dict[str, Any]:
+    f = variant_fields(variant)
+    spec = {"labels": f["labels"], "input_scaling": f["input_scaling"], "ridge": plan.ridge}
+    if f["extend_saturated"]:
+        spec.update(extend_saturated=f["extend_saturated"], extend_from=f["extend_from"])
+    d1, heldout = prep[root, "E1"]["demo"], prep[root, "E1"]["second_demo"]
+    d3 = prep[root, "E3 lab" if f["escape_side"] else "E3 paper"]["demo"]
+    short, n, n3 = plan.short_test_steps, plan.networks, plan.e3_networks
+    e1_tests = [{"label": f"E1 {k}", "world": "E1", "steps": short, "seed": role_seed(root, "test E1", k), "record": True}
+                for k in range(n)]
+    e2_tests = [{"label": f"E2 {k}", "world": "E2", "steps": short, "seed": role_seed(root, "test E2", k)}
+                for k in range(n)]
+    e3_tests = [{"label": f"E3 {k}", "world": "E3", "steps": plan.e3_test_steps, "seed": role_seed(root, "test E3", k),
+                 "drift_std": f["drift"]} for k in range(n3)]
+    e1_seed, e3_seed = role_seed(root, "networks E1", 0), role_seed(root, "networks E3", 0)
+
+    def sized(config: str) -> dict:
+        if plan.size_scale == 1:
+            return {**spec, "config": config}
+        from reservoir.config import PRESETS
+
+        return {**spec, "config": config, "size": max(4, round(PRESETS[config]["size"] * plan.size_scale))}
+
+    if f["memoryless"]:           # deterministic: one fit, every test stream
+        mem = {**spec, "memoryless": True}
+        mem.pop("input_scaling")
+        return {"E1": [submit(fit_and_test, d1, {**mem, "heldout_demo": heldout}, seed=0, index=0,
+                              tests=e1_tests + e2_tests)], "E3": [submit(fit_and_test, d3, mem, seed=0, index=0, tests=e3_tests)],
+                "memoryless": True}
+    return {"E1": {config: [submit(fit_and_test, d1, {**sized(config), "heldout_demo": heldout},
+                                   seed=e1_seed, index=k, tests=([e1_tests[k]] if config == "RECNA1" else []) + [e2_tests[k]])
+                            for k in range(n)] for config in CONFIGS},
+            "E3": [submit(fit_and_test, d3, sized("RECNA1"), seed=e3_seed, index=k, tests=[e3_tests[k]])
+                   for k in range(n3)],
+            "memoryless": False}
+
+
+def _tests(fitted: list[dict], prefix: str) -> list[dict]:
+    return [t for fit in fitted for t in fit["tests"] if t["label"].startswith(prefix)]
+
+
+def _seed_metrics(plan: AblationPlan, done: dict, keys: dict, inasy: dict, variant: str) -> dict[str, float]:
+    """One root seed's value of every metric for ``variant`` (means over its networks or runs)."""
+    per10k, per100k = 10_000 / plan.short_test_steps, 100_000 / plan.e3_test_steps
+    f = variant_fields(variant)
+    if keys["memoryless"]:
+        e1_fits = [done[k] for k in keys["E1"]]
+        student_e1, student_e2 = _tests(e1_fits, "E1"), _tests(e1_fits, "E2")
+        by_config = {}
+    else:
+        by_config = {c: [done[k] for k in keys["E1"][c]] for c in CONFIGS}
+        e1_fits = by_config["RECNA1"]
+        student_e1, student_e2 = _tests(e1_fits, "E1"), _tests(e1_fits, "E2")
+    e3 = _tests([done[k] for k in keys["E3"]], "E3")
+    side = "lab" if f["escape_side"] else "paper"
+    teacher_e1, teacher_e2 = [done[k] for k in inasy["E1"]], [done[k] for k in inasy["E2"]]
+    teacher_e3 = [done[k] for k in inasy[f"E3 {side}"]]
+
+    def mean(rows, key, scale=1.0):
+        return float(np.mean([r[key] for r in rows])) * scale
+
+    m = {"E1 collisions per 10k": mean(student_e1, "collisions", per10k),
+         "E1 INASY collisions per 10k": mean(teacher_e1, "collisions", per10k),
+         "E2 collisions per 10k": mean(student_e2, "collisions", per10k),
+         "E2 INASY collisions per 10k": mean(teacher_e2, "collisions", per10k),
+         "E3 captures per 100k": mean(e3, "captures", per100k),
+         "E3 collisions per 100k": mean(e3, "collisions", per100k),
+         "E3 INASY captures per 100k": mean(teacher_e3, "captures", per100k),
+         "E3 INASY collisions per 100k": mean(teacher_e3, "collisions", per100k),
+         "E1 roughness (deg/step)": mean(student_e1, "roughness"),
+         "E1 INASY roughness (deg/step)": mean(teacher_e1, "roughness"),
+         "E1 coverage": mean(student_e1, "coverage"), "E2 coverage": mean(student_e2, "coverage"),
+         "NMSE in-sample (targets fitted)": mean(e1_fits, "nmse"),
+         "NMSE held out (second demo's commands)": mean(e1_fits, "nmse_heldout")}
+    for c in CONFIGS[1:]:
+        if by_config:
+            m[f"E2 collisions per 10k, {c}"] = mean(_tests(by_config[c], "E2"), "collisions", per10k)
+    if by_config:   # the paper's timescale claim, paired: network k of each configuration shares its draws
+        e2 = {c: m["E2 collisions per 10k"] if c == "RECNA1" else m[f"E2 collisions per 10k, {c}"] for c in CONFIGS}
+        nm = {c: mean(by_config[c], "nmse") for c in CONFIGS}
+        for a, b in (("RECNA1", "RECNA2"), ("RECNA2", "RECNA3"), ("RECNA1", "RECNA3")):
+            m[f"timescales: E2 collisions {a} - {b}"] = e2[a] - e2[b]
+            m[f"timescales: NMSE in-sample {a} - {b}"] = nm[a] - nm[b]
+    return m
+
+
+def bootstrap_interval(values: Sequence[float], rng: np.random.Generator, resamples: int) -> dict[str, Any]:
+    """Mean and 95 % percentile bootstrap interval of ``values`` (one per root seed)."""
+    arr = np.asarray(values, dtype=float)
+    out: dict[str, Any] = {"mean": float(arr.mean()), "values": arr.tolist()}
+    if arr.size < 2:
+        out.update(low=None, high=None)
+        return out
+    means = arr[rng.integers(0, arr.size, size=(resamples, arr.size))].mean(axis=1)
+    low, high = np.percentile(means, [2.5, 97.5])
+    out.update(low=float(low), high=float(high))
+    return out
+
+
+def summarise(plan: AblationPlan, variants: Sequence[str], runs_of: dict, per_seed: dict,
+              seeds: Sequence[int]) -> dict[str, Any]:
+    rng = np.random.default_rng(np.random.SeedSequence([int(s) for s in seeds], spawn_key=(ROLES["bootstrap"],)))
+    rows = []
+    for v in variants:
+        roots = runs_of[v]
+        metrics = {name: bootstrap_interval([per_seed[r, v][name] for r in roots], rng, plan.bootstrap)
+                   for name in per_seed[roots[0], v]}
+        row = {"name": v, "what": describe_variant(v), "root_seeds": roots, "seeds": len(roots), "metrics": metrics}
+        base = base_of(v)
+        if base in variants:
+            shared = [r for r in roots if (r, base) in per_seed]
+            row["against"] = base
+            row["differences"] = {name: bootstrap_interval([per_seed[r, v][name] - per_seed[r, base][name] for r in shared],
+                                                           rng, plan.bootstrap)
+                                  for name in metrics if name in per_seed[shared[0], base] and "INASY" not in name}
+        rows.append(row)
+    return {"plan": asdict(plan), "seeds": list(seeds),
+            "interval": "95 % percentile bootstrap over root seeds (per-seed means; differences paired by root seed), "
+                        f"{plan.bootstrap} resamples", "variants": rows}
+

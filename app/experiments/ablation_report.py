@@ -1,0 +1,72 @@
+"""``ablation.md``: the variants' metrics with their intervals, and what each change buys."""
+
+from __future__ import annotations
+
+from typing import Any
+
+STUDENT = ("E1 collisions per 10k", "E2 collisions per 10k", "E3 captures per 100k", "E3 collisions per 100k",
+           "E1 roughness (deg/step)", "E1 coverage", "E2 coverage", "NMSE in-sample (targets fitted)",
+           "NMSE held out (second demo's commands)")
+TEACHER = ("E1 INASY collisions per 10k", "E2 INASY collisions per 10k", "E3 INASY captures per 100k",
+           "E3 INASY collisions per 100k", "E1 INASY roughness (deg/step)")
+TIMESCALES = ("E2 collisions per 10k", "E2 collisions per 10k, RECNA2", "E2 collisions per 10k, RECNA3",
+              "timescales: E2 collisions RECNA1 - RECNA2", "timescales: E2 collisions RECNA2 - RECNA3",
+              "timescales: E2 collisions RECNA1 - RECNA3", "timescales: NMSE in-sample RECNA1 - RECNA2",
+              "timescales: NMSE in-sample RECNA2 - RECNA3")
+
+
+def cell(stat: dict[str, Any] | None, digits: int = 2) -> str:
+    """``mean [low, high]`` (no interval from one seed)."""
+    if stat is None:
+        return "-"
+    text = f"{stat['mean']:.{digits}f}"
+    if stat.get("low") is not None:
+        text += f" [{stat['low']:.{digits}f}, {stat['high']:.{digits}f}]"
+    return text
+
+
+def _digits(name: str) -> int:
+    return 3 if "NMSE" in name or "coverage" in name else 2 if "roughness" in name or "timescales" in name else 1
+
+
+def _table(rows: list[dict], names: tuple[str, ...], source: str, first: str = "variant") -> list[str]:
+    lines = [f"| {first} | seeds | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(names)]
+    for row in rows:
+        stats = row.get(source) or {}
+        lines.append(f"| {row['name']} | {row['seeds']} | " +
+                     " | ".join(cell(stats.get(n), _digits(n)) for n in names) + " |")
+    return lines
+
+
+def render(table: dict[str, Any]) -> str:
+    rows = table["variants"]
+    plan = table["plan"]
+    lines = ["# What each of the lab's changes buys: the ablation", "",
+             f"Root seeds {', '.join(map(str, table['seeds']))}; {table['seconds']} s; {table['jobs']} distinct jobs. "
+             f"Per root seed: INASY learns {plan['learn_e1_steps']} steps in E1 and {plan['learn_e3_steps']} in E3, "
+             f"demonstrations of {plan['demo_steps']} steps; {plan['networks']} networks per configuration tested "
+             f"{plan['short_test_steps']} steps in E2 (RECNA1 also in E1), {plan['e3_networks']} RECNA1 networks "
+             f"tested {plan['e3_test_steps']} steps in E3; INASY as many runs of each. Every random role is a named "
+             "child of the root seed (app/experiments/roles.py). Interval: " + table["interval"] + ".", "",
+             "| variant | what it is |", "|---|---|"]
+    lines += [f"| {r['name']} | {r['what']} |" for r in rows]
+    lines += ["", "## The students", "", "Mean over root seeds [95 % interval]. Collisions and captures are per 10,000 "
+              "steps (E1, E2) and per 100,000 steps (E3); roughness is the mean absolute change of the turn per step; "
+              "coverage the fraction of free grid cells visited in one test; NMSE in-sample is eq. (5) against the "
+              "targets fitted (what the paper reports), held out against the recorded commands of a second E1 "
+              "demonstration by the same teacher.", ""]
+    lines += _table(rows, STUDENT, "metrics")
+    lines += ["", "## The teachers (INASY, the same tests)", ""]
+    lines += _table([r for r in rows if r["name"] in ("paper", "lab")], TEACHER, "metrics", "teachers of")
+    lines += ["", "## What each change buys: the difference from its base method, paired by root seed", "",
+              "`paper+X` minus `paper`, `lab-X` minus `lab`, `memoryless` minus its method; an interval that "
+              "excludes 0 is a difference these seeds resolve.", ""]
+    lines += _table([{**r, "name": f"{r['name']} - {r['against']}"} for r in rows if "against" in r], STUDENT,
+                    "differences", "difference")
+    lines += ["", "## The paper's timescale claim, paired", "",
+              "Network k of RECNA1, RECNA2 and RECNA3 is built from the same random draws (RECNA1 and RECNA2 have "
+              "the same W and W_in, only the leak rates differ; RECNA3 has 600 units, so its draws share only the "
+              "stream). The paper: E2 collisions 6.3 / 4.7 / 3.5, in-sample NMSE 0.786 / 0.774 / 0.758; a positive "
+              "difference is the order the paper reports.", ""]
+    lines += _table([r for r in rows if "timescales: E2 collisions RECNA1 - RECNA2" in r["metrics"]], TIMESCALES, "metrics")
+    return "\n".join(lines)

@@ -1,0 +1,79 @@
+"""recna study ablation: the variants, their shared teachers, intervals over root seeds."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from app.experiments.ablation import VARIANTS, base_of, bootstrap_interval, variant_fields
+
+
+def test_variants_are_the_two_methods_each_change_alone_and_the_memoryless_readouts():
+    assert {"paper", "lab", "memoryless", "memoryless-lab"} <= set(VARIANTS) and len(VARIANTS) == 14
+    assert variant_fields("paper+labels")["labels"] == "mean" and variant_fields("paper")["labels"] == "commanded"
+    assert variant_fields("lab-escape-side")["escape_side"] == 0.0 and variant_fields("lab")["escape_side"] == 1.0
+    assert variant_fields("memoryless")["memoryless"] and variant_fields("memoryless-lab")["drift"] == 1.0
+    assert base_of("paper+drift") == "paper" and base_of("lab-drift") == "lab" and base_of("lab") is None
+
+
+def test_bootstrap_interval_brackets_the_mean_and_is_seeded():
+    values = [1.0, 3.0, 2.0, 6.0]
+    a = bootstrap_interval(values, np.random.default_rng(1), 2000)
+    b = bootstrap_interval(values, np.random.default_rng(1), 2000)
+    assert a == b and a["low"] <= a["mean"] == 3.0 <= a["high"] and a["low"] >= 1.0 and a["high"] <= 6.0
+    assert bootstrap_interval([2.0], np.random.default_rng(1), 10)["low"] is None     # one seed: no interval
+
+
+def test_study_ablation_quick_writes_the_table_with_intervals(tmp_path, capsys):
+    out = tmp_path / "abl"
+    assert main(["study", "ablation", "--quick", "--seeds", "1,2", "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    table = json.loads((out / "ablation.json").read_text())
+    assert summary["variants"] == table["variants"]
+    rows = {row["name"]: row for row in table["variants"]}
+    assert list(rows) == list(VARIANTS)
+    for row in rows.values():
+        assert row["seeds"] == 2 and row["root_seeds"] == [1, 2]
+        for name in ("E1 collisions per 10k", "E2 collisions per 10k", "E3 captures per 100k", "E3 collisions per 100k",
+                     "E1 roughness (deg/step)", "E1 coverage", "E2 coverage", "NMSE in-sample (targets fitted)",
+                     "NMSE held out (second demo's commands)", "E1 INASY collisions per 10k"):
+            stat = row["metrics"][name]
+            assert len(stat["values"]) == 2 and stat["low"] <= stat["mean"] <= stat["high"]
+    # shared teachers and demonstrations: a change that only acts in E3 leaves the E1/E2 students as they were
+    for name in ("E1 collisions per 10k", "E2 collisions per 10k", "NMSE in-sample (targets fitted)"):
+        assert rows["paper+escape-side"]["metrics"][name] == rows["paper+drift"]["metrics"][name] == rows["paper"]["metrics"][name]
+    assert rows["paper"]["metrics"]["E3 INASY captures per 100k"] == rows["paper+drift"]["metrics"]["E3 INASY captures per 100k"]
+    # differences are paired by root seed
+    diff = rows["lab-labels"]["differences"]["E2 collisions per 10k"]["values"]
+    assert diff == [a - b for a, b in zip(rows["lab-labels"]["metrics"]["E2 collisions per 10k"]["values"],
+                                          rows["lab"]["metrics"]["E2 collisions per 10k"]["values"])]
+    # the paired timescale test for reservoir variants only
+    assert "timescales: E2 collisions RECNA1 - RECNA2" in rows["paper"]["metrics"]
+    assert "timescales: E2 collisions RECNA1 - RECNA2" not in rows["memoryless"]["metrics"]
+    # each seed, unshared: INASY's 4 tests, 12 reservoir variants x (3 E1 fits + 1 E3 fit), 2 memoryless x 2 fits
+    assert table["jobs"] < 2 * (4 + 12 * 4 + 2 * 2)              # shared jobs ran once
+    report = (out / "ablation.md").read_text()
+    assert "## What each change buys" in report and "## The paper's timescale claim, paired" in report
+    paper = rows["paper"]["metrics"]["E2 collisions per 10k"]
+    assert f"| paper | 2 | {paper['mean']:.1f} [{paper['low']:.1f}, {paper['high']:.1f}]" in report
+    assert (out / "runs" / "seed_1" / "E3_lab" / "teacher_E3.npz").exists()
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["study", "ablation", "--seeds", "1,x", "--out", "o"], "--seeds: expected comma-separated"),
+    (["study", "ablation", "--seeds", "1", "--out", "o", "--variant-seeds", "0"], "--variant-seeds"),
+    (["study", "ablation", "--seeds", "1", "--out", "o", "--workers", "2", "--scheduler", "tcp://h:1"],
+     "give --workers or --scheduler, not both"),
+    (["study"], "name a study: ablation"),
+])
+def test_study_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        rc = main(argv)
+    except SystemExit as exc:
+        rc = exc.code
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and needle in err

@@ -75,7 +75,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _terminate(signum, frame) -> None:
+    from app.experiments.executors import stop_local_pools
+
     signal.signal(signal.SIGTERM, signal.SIG_DFL)   # a second SIGTERM ends the process at once
+    stop_local_pools()
     raise Terminated()
 
 

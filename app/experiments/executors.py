@@ -10,11 +10,13 @@ import multiprocessing
 import os
 import threading
 import time
+import weakref
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Iterator
 
 from app.errors import UsageError
 
+_open_pools: "weakref.WeakSet[ProcessPoolExecutor]" = weakref.WeakSet()
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "NUMBA_NUM_THREADS": "1"}
 
@@ -34,11 +36,14 @@ def local_pool(workers: int | None = None) -> Iterator[Executor]:
     try:
         ctx = multiprocessing.get_context("spawn")
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent)
+        _open_pools.add(pool)
         try:
             yield pool
         except BaseException:
             stop_workers(pool)
             raise
+        finally:
+            _open_pools.discard(pool)
         pool.shutdown(wait=True)
     finally:
         for key, value in saved.items():
@@ -67,10 +72,18 @@ def exit_with_parent(poll_seconds: float = 0.5) -> None:
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
+def stop_local_pools() -> None:
+    """End the workers of every open local pool of this process (``recna``'s SIGTERM handler:
+    threads waiting on their trials, e.g. the two methods' runs, then fail at once instead of
+    waiting for the trials to finish)."""
+    for pool in list(_open_pools):
+        stop_workers(pool)
+
+
 def stop_workers(pool: ProcessPoolExecutor) -> None:
     """End a local pool's workers now (running trials are abandoned) and shut it down."""
     # ProcessPoolExecutor has no public way to end running workers before Python 3.14.
-    for process in list(getattr(pool, "_processes", {}).values()):
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
         process.terminate()
     pool.shutdown(wait=False, cancel_futures=True)
 

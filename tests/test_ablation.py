@@ -60,6 +60,14 @@ def test_study_ablation_quick_writes_the_table_with_intervals(tmp_path, capsys):
     paper = rows["paper"]["metrics"]["E2 collisions per 10k"]
     assert f"| paper | 2 | {paper['mean']:.1f} [{paper['low']:.1f}, {paper['high']:.1f}]" in report
     assert (out / "runs" / "seed_1" / "E3_lab" / "teacher_E3.npz").exists()
+    # a rerun into the same folder runs only what is new: here nothing, with fewer seeds for the other variants
+    stored = sorted(p.name for p in (out / "runs" / "jobs").iterdir())
+    assert len(stored) == table["jobs"]
+    assert main(["study", "ablation", "--quick", "--seeds", "1,2", "--variant-seeds", "1", "--out", str(out), "--json"]) == 0
+    again = {row["name"]: row for row in json.loads((out / "ablation.json").read_text())["variants"]}
+    assert sorted(p.name for p in (out / "runs" / "jobs").iterdir()) == stored
+    assert again["paper"]["metrics"] == rows["paper"]["metrics"] and again["lab"]["seeds"] == 2
+    assert again["paper+drift"]["seeds"] == 1 and again["paper+drift"]["metrics"]["E1 coverage"]["low"] is None
 
 
 @pytest.mark.parametrize("argv, needle", [

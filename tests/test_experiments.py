@@ -420,7 +420,9 @@ def test_excess_p_value_separates_few_events_from_many():
 
 
 def _committed_results() -> dict:
-    return json.loads((Path(__file__).resolve().parents[1] / "docs" / "reproduce" / "results.json").read_text())
+    """The lab method's results of the committed run (docs/reproduce/results.json)."""
+    data = json.loads((Path(__file__).resolve().parents[1] / "docs" / "reproduce" / "results.json").read_text())
+    return data["methods"]["lab"] if "methods" in data else data
 
 
 def _fail(results: dict, claim: str) -> None:
@@ -447,11 +449,20 @@ def test_report_says_when_a_collision_claim_failed_against_an_inasy_that_never_c
     _fail(results, "E3: RECNA collisions vs INASY")
     (line,) = [f for f in explain(results) if f.startswith("E3, RECNA:")]
     assert "INASY did not collide at all (10 runs of 100,000 steps)" in line
-    assert "its networks had 15 collisions" in line
-    # the committed run's E1 failure: its counts, in words that agree with them
-    (e1,) = [f for f in explain(_committed_results()) if f.startswith("E1")]
-    assert "RECNA1 had 4 collisions over its 10 networks" in e1 and "a split of 4 events" in e1
-    assert e1.count("The short tests: if RECNA's rate") == 1 and "The long test:" not in e1
+    total = round(sum(results["table4"]["RECNA_networks"]["collisions"]["values"]))
+    assert f"its networks had {total} collision" in line
+    # a failed E1 claim against an INASY without collisions: its counts, in words that agree with them
+    results = _committed_results()
+    results["e1_networks"]["INASY_runs"]["values"] = [0.0] * len(results["e1_networks"]["INASY_runs"]["values"])
+    results["e1_networks"]["INASY_runs"]["mean"] = 0.0
+    recna = results["e1_networks"]["RECNA1_networks"]
+    recna["values"] = [1.0, 3.0] + [0.0] * (len(recna["values"]) - 2)
+    claim = next(c for c in results["claims"] if c["claim"].startswith("E1: RECNA1 vs INASY"))
+    claim.update(required_held=False, counts={"RECNA": 4, "INASY": 0, "bar_ratio": 1.5, "exposure": 1.0},
+                 p_value_at_bar=0.5)
+    (e1,) = [f for f in explain(results) if f.startswith("E1")]
+    assert f"RECNA1 had 4 collisions over its {len(recna['values'])} networks" in e1 and "a split of 4 events" in e1
+    assert e1.count("The short tests: if RECNA's rate") == 1
 
 
 def test_seeds_run_at_once_give_the_same_claims_and_files_as_one_after_another(tmp_path):

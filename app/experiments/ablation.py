@@ -19,6 +19,7 @@ same bootstrap of the per-seed differences, paired by root seed.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from concurrent.futures import Executor, Future, as_completed
@@ -103,9 +104,10 @@ def describe_variant(name: str) -> str:
 
 def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], executor: Executor, *,
                  variants: Sequence[str] = VARIANTS, variant_seeds: int | None = None,
-                 progress: Progress | None = None) -> dict[str, Any]:
+                 progress: Progress | None = None, command: str | None = None) -> dict[str, Any]:
     """Run every variant under ``seeds`` (``paper`` and ``lab`` under all of them, the others under
-    the first ``variant_seeds``); write ``ablation.md`` and ``ablation.json``; return the latter."""
+    the first ``variant_seeds``); write ``ablation.md`` and ``ablation.json``; return the latter.
+    ``command``: the command line, recorded in both."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tell = progress or (lambda _stage, _done, _total, _item: None)
@@ -113,24 +115,26 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     limit = len(seeds) if variant_seeds is None else max(1, min(variant_seeds, len(seeds)))
     runs_of = {v: list(seeds) if v in ("paper", "lab") else list(seeds[:limit]) for v in variants}
     prep_jobs = {}
+    prep_cache = JobCache(out / "runs" / "teachers")
     for root in seeds:
         folder = out / "runs" / f"seed_{root}"
         for key, world, escape in (("E1", "E1", 0.0), ("E3 paper", "E3", 0.0), ("E3 lab", "E3", 1.0)):
             sub = folder / key.replace(" ", "_")
             sub.mkdir(parents=True, exist_ok=True)
-            prep_jobs[root, key] = executor.submit(
+            prep_jobs[root, key] = prep_cache.get(f"{root} {key} {plan}") or executor.submit(
                 teach_and_record, world, learn_steps=getattr(plan, f"learn_{world.lower()}_steps"),
                 demo_steps=plan.demo_steps, seed=role_seed(root, f"learn {world}", 0),
                 demo_seed=role_seed(root, f"demo {world}", 0), out_dir=str(sub), label_samples=plan.label_samples,
                 teacher_params={"escape_side_after_capture": escape},
                 second_demo_seed=role_seed(root, "second demo E1", 0) if world == "E1" else None)
-    prep = _collect(prep_jobs, "teachers", tell)
+    prep = _collect(prep_jobs, "teachers", tell, prep_cache, name=lambda k: f"{k[0]} {k[1]} {plan}")
     jobs: dict[str, Future] = {}
+    cache = JobCache(out / "runs" / "jobs")
 
     def submit(fn, *args, **kwargs) -> str:
         key = json.dumps([fn.__name__, args, kwargs], sort_keys=True, default=str)
         if key not in jobs:
-            jobs[key] = executor.submit(fn, *args, **kwargs)
+            jobs[key] = cache.get(key) or executor.submit(_plain, fn, *args, **kwargs)
         return key
 
     keys: dict[tuple, Any] = {}
@@ -139,12 +143,13 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     for v in variants:
         for root in runs_of[v]:
             keys[root, v] = _variant_jobs(submit, plan, root, prep, v)
-    done = _collect({k: f for k, f in jobs.items()}, "trials", tell)
+    done = _collect(jobs, "trials", tell, cache)
     per_seed = {(root, v): _seed_metrics(plan, done, keys[root, v], keys[root, "INASY"], v)
                 for v in variants for root in runs_of[v]}
     table = summarise(plan, variants, runs_of, per_seed, seeds)
     table["seconds"] = round(time.perf_counter() - started, 1)
     table["jobs"] = len(jobs)
+    table["command"] = command
     atomic_write_bytes(out / "ablation.json", (json.dumps(table, indent=2) + "\n").encode())
     from app.experiments.ablation_report import render
 
@@ -152,14 +157,63 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     return table
 
 
-def _collect(futures: dict, stage: str, tell: Progress) -> dict:
+def _collect(futures: dict, stage: str, tell: Progress, cache: "JobCache", name=lambda key: key) -> dict:
+    """Wait for every job (a cached one is a finished future), store each new result in ``cache``."""
     names = {fut: key for key, fut in futures.items()}
     results: dict = {}
     tell(stage, 0, len(names), "")
     for fut in as_completed(names):
-        results[names[fut]] = fut.result()
-        tell(stage, len(results), len(names), str(names[fut])[:40])
+        key = names[fut]
+        results[key] = fut.result()
+        cache.put(name(key), results[key])
+        tell(stage, len(results), len(names), str(key)[:40])
     return results
+
+
+def _plain(fn, *args, **kwargs) -> dict:
+    """``fn``'s result without its arrays (poses, turns): what the metrics read, small and JSON."""
+    return _strip_arrays(fn(*args, **kwargs))
+
+
+def _strip_arrays(value):
+    if isinstance(value, dict):
+        return {k: _strip_arrays(v) for k, v in value.items() if not isinstance(v, np.ndarray)}
+    if isinstance(value, list):
+        return [_strip_arrays(v) for v in value]
+    return value.item() if isinstance(value, np.generic) else value
+
+
+class JobCache:
+    """Finished jobs' results as JSON files named by a hash of the job (its function and every
+    argument), so a rerun into the same folder (more root seeds, more variants, or after an
+    interruption) runs only what is new. A result is written atomically once it is complete."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+
+    def _path(self, key: str) -> Path:
+        return self.folder / (hashlib.sha256(key.encode()).hexdigest()[:32] + ".json")
+
+    def get(self, key: str) -> Future | None:
+        path = self._path(key)
+        if not path.exists():
+            return None
+        try:
+            stored = json.loads(path.read_text())
+        except (OSError, ValueError):
+            return None
+        if stored.get("key") != key:
+            return None
+        done: Future = Future()
+        done.set_result(stored["result"])
+        return done
+
+    def put(self, key: str, result: dict) -> None:
+        path = self._path(key)
+        if path.exists():
+            return
+        self.folder.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(path, json.dumps({"key": key, "result": result}).encode())
 
 
 def _inasy_jobs(submit, plan: AblationPlan, root: int, prep: dict) -> dict[str, list[str]]:
@@ -203,7 +257,10 @@ def _variant_jobs(submit, plan: AblationPlan, root: int, prep: dict, variant: st
         return {"E1": [submit(fit_and_test, d1, {**mem, "heldout_demo": heldout}, seed=0, index=0,
                               tests=e1_tests + e2_tests)], "E3": [submit(fit_and_test, d3, mem, seed=0, index=0, tests=e3_tests)],
                 "memoryless": True}
-    return {"E1": {config: [submit(fit_and_test, d1, {**sized(config), "heldout_demo": heldout},
+    def e1_spec(config: str) -> dict:      # held-out NMSE for RECNA1 only (two more runs over 30k steps a fit)
+        return {**sized(config), "heldout_demo": heldout} if config == "RECNA1" else sized(config)
+
+    return {"E1": {config: [submit(fit_and_test, d1, e1_spec(config),
                                    seed=e1_seed, index=k, tests=([e1_tests[k]] if config == "RECNA1" else []) + [e2_tests[k]])
                             for k in range(n)] for config in CONFIGS},
             "E3": [submit(fit_and_test, d3, sized("RECNA1"), seed=e3_seed, index=k, tests=[e3_tests[k]])

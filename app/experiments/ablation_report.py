@@ -42,7 +42,9 @@ def render(table: dict[str, Any]) -> str:
     rows = table["variants"]
     plan = table["plan"]
     lines = ["# What each of the lab's changes buys: the ablation", "",
-             f"Root seeds {', '.join(map(str, table['seeds']))}; {table['seconds']} s; {table['jobs']} distinct jobs. "
+             *([f"Made by `{table['command']}`.", ""] if table.get("command") else []),
+             f"Root seeds {', '.join(map(str, table['seeds']))}; {table['seconds']} s of wall time; {table['jobs']} distinct "
+             "jobs (finished ones are kept in runs/jobs, so a rerun into the same folder runs only what is new). "
              f"Per root seed: INASY learns {plan['learn_e1_steps']} steps in E1 and {plan['learn_e3_steps']} in E3, "
              f"demonstrations of {plan['demo_steps']} steps; {plan['networks']} networks per configuration tested "
              f"{plan['short_test_steps']} steps in E2 (RECNA1 also in E1), {plan['e3_networks']} RECNA1 networks "

@@ -48,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
         if getattr(args, option) is not None:
             plan = replace(plan, **{name: getattr(args, option)})
     with StageBars(enabled=False if args.json else None) as bars, open_executor(args.scheduler, args.workers) as executor:
-        table = run_ablation(args.out, plan, seeds, executor, variant_seeds=args.variant_seeds, progress=bars)
+        table = run_ablation(args.out, plan, seeds, executor, variant_seeds=args.variant_seeds, progress=bars,
+                             command=_command(args))
     lines = [f"wrote {args.out}/ablation.md and ablation.json: {len(table['variants'])} variants, root seeds "
              f"{', '.join(map(str, seeds))}, {table['jobs']} jobs in {table['seconds']} s"]
     for row in table["variants"]:
@@ -56,3 +57,13 @@ def run(args: argparse.Namespace) -> int:
         lines.append(f"  {row['name']} ({row['seeds']} seeds): " + ", ".join(parts))
     emit({"out": args.out, "quick": args.quick, **table}, "\n".join(lines), as_json=args.json)
     return 0
+
+
+def _command(args: argparse.Namespace) -> str:
+    """The command line that makes this table (recorded in it)."""
+    parts = ["recna study ablation", f"--seeds {args.seeds}", f"--out {args.out}"]
+    parts += ["--quick"] if args.quick else []
+    for option in ("variant_seeds", "networks", "e3_networks", "e3_steps", "workers", "scheduler"):
+        if getattr(args, option) is not None:
+            parts.append(f"--{option.replace('_', '-')} {getattr(args, option)}")
+    return " ".join(parts)

@@ -24,6 +24,15 @@ def _ring_segments(ring) -> np.ndarray:
     return np.hstack([xy[:-1], xy[1:]])
 
 
+def world_segments(world: World) -> np.ndarray:
+    """(M, 4) rows ``x0, y0, x1, y1``: the outer wall's 4 edges, then every ring edge of every
+    solid in entity order (exterior, then holes)."""
+    parts = [_ring_segments(world.bounds_box().exterior)]
+    for entity in world.solids:
+        parts.extend(_ring_segments(r) for r in _rings(entity.shape()))
+    return np.ascontiguousarray(np.vstack(parts))
+
+
 @dataclass(frozen=True, eq=False)
 class Arena:
     """Everything the step needs about the world, as read-only arrays.
@@ -41,10 +50,7 @@ class Arena:
     @classmethod
     def build(cls, world: World, params: RobotParams | None = None) -> "Arena":
         params = params or RobotParams()
-        parts = [_ring_segments(world.bounds_box().exterior)]
-        for entity in world.solids:
-            parts.extend(_ring_segments(r) for r in _rings(entity.shape()))
-        segments = np.ascontiguousarray(np.vstack(parts))
+        segments = world_segments(world)
         segments.setflags(write=False)
         discs = np.array([[*t.geometry["coordinates"], t.radius] for t in world.targets],
                          dtype=np.float64).reshape(-1, 3)

@@ -12,12 +12,16 @@ from worlds import World
 class CoverageGrid:
     """A grid of square cells one robot diameter wide over the world's bounds.
 
-    A cell counts as free space when the robot could stand at its centre (at least one
-    radius from every solid and the outer wall). ``coverage`` is visited free cells over
-    all free cells.
+    A cell counts as free space when the robot could stand at its centre: the centre lies inside
+    the bounds and inside no solid, and is farther than one radius from every wall segment (the
+    solids' edges and the outer wall). ``coverage`` is visited free cells over all free cells.
+
+    The free cells are a raster computed point-wise with an R-tree of the solids and one of the
+    segments (``STRtree`` queries of all cell centres at once), so the cost grows with the cells
+    and the segments near them, not with a polygon offset of the whole free space.
     """
 
-    def __init__(self, world: World, params: RobotParams | None = None):
+    def __init__(self, world: World, params: RobotParams | None = None, segments: np.ndarray | None = None):
         params = params or RobotParams()
         self.cell = 2.0 * params.radius
         x0, y0, x1, y1 = world.bounds
@@ -27,8 +31,7 @@ class CoverageGrid:
         cx = x0 + (np.arange(self.nx) + 0.5) * self.cell
         cy = y0 + (np.arange(self.ny) + 0.5) * self.cell
         gx, gy = np.meshgrid(cx, cy, indexing="ij")
-        standable = world.free_space().buffer(-params.radius)
-        self.free = shapely.contains_xy(standable, gx, gy) if not standable.is_empty else np.zeros_like(gx, bool)
+        self.free = free_cells(world, gx, gy, params.radius, segments)
         self.visited = np.zeros_like(self.free)
 
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
@@ -53,3 +56,30 @@ class CoverageGrid:
     def coverage(self) -> float:
         n = self.n_free
         return float((self.visited & self.free).sum() / n) if n else 0.0
+
+
+def free_cells(world: World, gx: np.ndarray, gy: np.ndarray, radius: float,
+               segments: np.ndarray | None = None) -> np.ndarray:
+    """Whether a robot of ``radius`` fits at each point ``(gx, gy)``: inside the bounds, in no
+    solid, and more than ``radius`` from every segment (``segments`` (M, 4), default the world's
+    edges as :class:`sim.arena.Arena` compiles them)."""
+    if segments is None:
+        from sim.arena import world_segments
+
+        segments = world_segments(world)
+    x0, y0, x1, y1 = world.bounds
+    free = (gx > x0 + radius) & (gx < x1 - radius) & (gy > y0 + radius) & (gy < y1 - radius)
+    candidates = np.flatnonzero(free.ravel())
+    if candidates.size == 0:
+        return free
+    points = shapely.points(gx.ravel()[candidates], gy.ravel()[candidates])
+    lines = shapely.linestrings(segments.reshape(-1, 2, 2))
+    near = shapely.STRtree(lines).query(points, predicate="dwithin", distance=radius)[0]
+    solids = [e.shape() for e in world.solids]
+    inside = shapely.STRtree(solids).query(points, predicate="intersects")[0] if solids else np.zeros(0, np.int64)
+    blocked = np.zeros(candidates.size, bool)
+    blocked[near] = True
+    blocked[inside] = True
+    flat = free.ravel()
+    flat[candidates[blocked]] = False
+    return flat.reshape(free.shape)

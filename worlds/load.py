@@ -30,6 +30,7 @@ _TARGETS_KEYS = ("respawn",)
 _ENTITY_KEYS = ("kind", "geometry", "radius", "name")
 _GEOMETRY_KEYS = ("type", "coordinates")
 _RESPAWN_WORDS = ("all-captured", "never")
+_NUMBER_TYPES = (int, float)   # exactly: a JSON true/false is a bool, not a number
 
 
 class _Parser:
@@ -58,9 +59,13 @@ class _Parser:
     def number(self, value: Any, place: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(place, f"expected a number, got {_type_name(value)}")
-        if not math.isfinite(value):
+        try:
+            number = float(value)
+        except OverflowError:          # an integer literal of hundreds of digits
+            raise self.fail(place, "number must be finite, got an integer too large for a float") from None
+        if not math.isfinite(number):
             raise self.fail(place, f"number must be finite, got {value}")
-        return float(value)
+        return number
 
     def string(self, value: Any, place: str) -> str:
         if not isinstance(value, str):
@@ -77,8 +82,9 @@ class _Parser:
             raise self.fail(place, f"the world's solids have more than {limits.MAX_VERTICES} vertices in all (the limit)")
         if not isinstance(value, list) or len(value) < 4:
             raise self.fail(place, "a polygon ring needs at least 4 positions (closed: the last equals the first)")
-        for i, pos in enumerate(value):
-            self.numbers(pos, f"{place}[{i}]", 2)
+        if not _plain_positions(value):
+            for i, pos in enumerate(value):            # find the bad position and say where it is
+                self.numbers(pos, f"{place}[{i}]", 2)
         if value[0] != value[-1]:
             raise self.fail(place, "polygon ring is not closed (the last position must equal the first)")
         self.vertices += len(value) - 1
@@ -179,6 +185,16 @@ class _Parser:
         world = World(name=name, description=description, bounds=bounds, start_pose=pose,
                       respawn=respawn, entities=parsed, source=self.source)
         return check_world(world)
+
+
+def _plain_positions(ring: list) -> bool:
+    """Every item a list of two finite numbers (the common case, checked without building places)."""
+    try:
+        return all(type(pos) is list and len(pos) == 2 and type(pos[0]) in _NUMBER_TYPES
+                   and type(pos[1]) in _NUMBER_TYPES and math.isfinite(pos[0]) and math.isfinite(pos[1])
+                   for pos in ring)
+    except OverflowError:
+        return False
 
 
 def _join(place: str, key: str) -> str:

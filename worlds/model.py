@@ -8,6 +8,7 @@ nothing of robots. Geometry is kept in GeoJSON structure (tuples of floats) so t
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Union
 
 import shapely
@@ -39,7 +40,11 @@ class Entity:
         return self.kind in SOLID_KINDS
 
     def shape(self):
-        """The shapely geometry: the polygon, or for a target its centre point."""
+        """The shapely geometry: the polygon, or for a target its centre point (built once)."""
+        return self._shape
+
+    @cached_property
+    def _shape(self):
         return shape(self.geometry)
 
     def footprint(self):
@@ -84,11 +89,19 @@ class World:
         return box(*self.bounds)
 
     def solid_union(self):
-        """All solid entities as one shapely geometry (possibly empty)."""
+        """All solid entities as one shapely geometry (possibly empty; computed once)."""
+        return self._solid_union
+
+    @cached_property
+    def _solid_union(self):
         return shapely.union_all([e.shape() for e in self.solids])
 
     def free_space(self):
         """The bounds minus every solid: where the robot's centre may in principle be."""
+        return self._free_space
+
+    @cached_property
+    def _free_space(self):
         return self.bounds_box().difference(self.solid_union())
 
     def counts(self) -> dict[str, int]:

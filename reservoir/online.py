@@ -41,6 +41,8 @@ class OnlineESN:
         self.washout = washout
         self.rolling = RollingNMSE(window)
         self._since_reset = 0
+        self._x = esn.state
+        self._learnable = False
 
     @property
     def params(self) -> RLSParams:
@@ -55,18 +57,38 @@ class OnlineESN:
         """Set the reservoir state to x = 0 (the readout is kept); the washout starts again."""
         self.esn.reset()
         self._since_reset = 0
+        self._learnable = False
 
     def step(self, u: np.ndarray, target: float | np.ndarray | None = None) -> float | np.ndarray:
         """Advance by input ``u`` (D,); return the prior output; learn ``target`` if given.
 
-        With a target (and past the washout) the pair (target, prior output) also enters
-        :attr:`rolling` (O = 1: the single output; else the first).
+        ``step(u, target)`` is ``step(u)`` then ``learn(target)``, returning the prior output.
         """
-        x = self.esn.advance(u)
+        self._x = self.esn.advance(u)
         self._since_reset += 1
-        if target is None or self._since_reset <= self.washout:
-            return self.readout.predict(x)
-        prior = self.readout.update(x, target)
+        self._learnable = True
+        if target is not None:
+            prior = self._learn(target)
+            if prior is not None:
+                return prior
+        return self.readout.predict(self._x)
+
+    def learn(self, target: float | np.ndarray) -> bool:
+        """One RLS step toward ``target`` for the state of the last :meth:`step` (at most once a
+        step); nothing during the washout. Returns whether the readout learned.
+
+        The pair (target, prior output) enters :attr:`rolling` (O = 1: the single output; else
+        the first).
+        """
+        return self._learn(target) is not None
+
+    def _learn(self, target):
+        if not self._learnable:
+            raise RuntimeError("learn() takes the state of the last step(): call step() first, once a step")
+        self._learnable = False
+        if self._since_reset <= self.washout:
+            return None
+        prior = self.readout.update(self._x, target)
         first = prior if np.ndim(prior) == 0 else prior[0]
         self.rolling.add(float(np.ravel(target)[0]) if np.ndim(target) else float(target), float(first))
         return prior

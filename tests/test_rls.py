@@ -208,6 +208,24 @@ def test_online_esn_without_target_only_runs():
     assert answer == pytest.approx(online.readout.predict(online.esn.state))
 
 
+def test_step_then_learn_equals_step_with_a_target_and_learns_once_a_step():
+    U, Y = toy_task(300, seed=8)
+    together = OnlineESN(ESN(input_dim=3, size=30, seed=1), washout=20)
+    apart = OnlineESN(ESN(input_dim=3, size=30, seed=1), washout=20)
+    learned = []
+    for u, y in zip(U, Y):
+        prior = together.step(u, y)
+        assert apart.step(u) == pytest.approx(prior, rel=1e-12, abs=1e-12)
+        learned.append(apart.learn(y))
+    assert learned == [False] * 20 + [True] * 280
+    np.testing.assert_array_equal(apart.readout.W_out, together.readout.W_out)
+    with pytest.raises(RuntimeError, match="once a step"):
+        apart.learn(1.0)
+    apart.reset()
+    with pytest.raises(RuntimeError, match="once a step"):
+        apart.learn(1.0)
+
+
 def test_a_frozen_online_model_saves_loads_and_drives_like_a_fitted_one(tmp_path):
     U, Y = toy_task(800, seed=4)
     online = OnlineESN(ESN(input_dim=3, size=40, seed=6, index=2), washout=50,

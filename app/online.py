@@ -98,22 +98,29 @@ class OnlineImitation:
     def act(self, observation: Observation, events: Events) -> float:
         label = self.mean.at(self.at, events) if self.mean is not None else None
         command = self.teacher.act(observation, events)
-        label = command if label is None else label
+        would_be = self.answer(observation)
+        if self.learning:
+            self.learn(command if label is None else label)
+        return command if self._driver == "teacher" else would_be
+
+    def answer(self, observation: Observation) -> float:
+        """Advance the student's reservoir on ``observation``; return its would-be turn (the
+        readout as it stands, clipped to the actuator's limit). Once a step, before :meth:`learn`."""
         u = self._u
         u[: self._n] = observation.distance
         u[self._n:] = observation.colour
-        if self.learning:
-            before = self.learner.learned_steps
-            prior = self.learner.step(u, self._target(label))
-            learned = self.learner.learned_steps > before
-        else:
-            prior = self.learner.step(u)
-            learned = False
-        would_be = min(max(float(prior), -self.max_turn), self.max_turn)
+        self.last_would_be = min(max(float(self.learner.step(u)), -self.max_turn), self.max_turn)
+        return self.last_would_be
+
+    def learn(self, label: float) -> bool:
+        """One RLS step toward the teacher's ``label`` (degrees; extended as configured) for the
+        state of the last :meth:`answer`; the rolling NMSE takes (label, would-be turn). Returns
+        whether it learned (not during the reservoir's washout)."""
+        self.last_label = float(label)
+        learned = self.learner.learn(self._target(label))
         if learned:
-            self.rolling.add(label, would_be)
-        self.last_label, self.last_would_be = float(label), would_be
-        return command if self._driver == "teacher" else would_be
+            self.rolling.add(self.last_label, self.last_would_be)
+        return learned
 
     def _target(self, label: float) -> float:
         if self.extend_to is not None and abs(label) >= self.extend_from:

@@ -76,6 +76,18 @@ class RidgeAccumulator:
             out.count += other.count
         return out
 
+    def select(self, columns: "Sequence[int]") -> "RidgeAccumulator":
+        """The statistics of the same samples with only the target columns ``columns`` (a new
+        object): a regression of those outputs alone."""
+        columns = list(columns)
+        if not columns or not all(0 <= c < self.n_outputs for c in columns):
+            raise ValueError(f"columns must be a non-empty list of indices below {self.n_outputs}, got {columns}")
+        out = RidgeAccumulator(self.n_features, len(columns))
+        out.xtx, out.x_sum, out.count = self.xtx.copy(), self.x_sum.copy(), self.count
+        out.xty = self.xty[:, columns].copy()
+        out.y_sum, out.y_squares = self.y_sum[columns].copy(), self.y_squares[columns].copy()
+        return out
+
     def solve(self, ridge: float) -> tuple[np.ndarray, np.ndarray]:
         """Return (W_out (O, N), b_out (O,)) minimising the per-sample ridge objective.
 

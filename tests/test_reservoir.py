@@ -411,3 +411,17 @@ def test_fit_with_state_noise_equals_statistics_from_the_networks_noise_stream()
     other_noise.fit_statistics(other_noise.statistics(U, Y, washout=10, state_noise=1e-2,
                                                       noise_rng=np.random.default_rng(1)))
     assert not np.array_equal(other_noise.W_out, esn.W_out)
+
+
+def test_selected_target_columns_solve_as_a_regression_of_those_columns_alone():
+    rng = np.random.default_rng(3)
+    X, Y = rng.standard_normal((200, 6)), rng.standard_normal((200, 3))
+    both, one = RidgeAccumulator(6, 3), RidgeAccumulator(6, 1)
+    both.add(X, Y)
+    one.add(X, Y[:, [2]])
+    W, b = both.select([2]).solve(1e-3)
+    W_one, b_one = one.solve(1e-3)
+    np.testing.assert_allclose(W, W_one) and np.testing.assert_allclose(b, b_one)
+    np.testing.assert_allclose(both.select([2]).nmse(W, b), one.nmse(W_one, b_one))
+    with pytest.raises(ValueError, match="below 3"):
+        both.select([3])

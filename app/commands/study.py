@@ -31,7 +31,7 @@ ERRORS = tuple(err for module in STUDIES.values() for err in getattr(module, "ER
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="study", metavar="STUDY", parser_class=type(parser))
     for name, module in STUDIES.items():
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        p = sub.add_parser(name, help=module.HELP.replace("%", "%%"), description=module.HELP)  # argparse %-formats help
         module.add_arguments(p)
 
 

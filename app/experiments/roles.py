@@ -35,6 +35,15 @@ ROLES: dict[str, int] = {
     "test E3": 11,            # (k,): the k-th long E3 test
     "test E4": 12,            # (): the E4 test
     "bootstrap": 13,          # (): resampling of root seeds for intervals
+    # recna study behaviours (app/behaviours/study.py); b = crc32 of a behaviour's name
+    "behaviours learn": 100,      # (b,): the INASY teacher of behaviour b learning from scratch
+    "behaviours record": 101,     # (b,): b's demonstration
+    "behaviours labels": 102,     # (b,): its label re-sensings
+    "behaviours network": 103,    # (size, kind): the context (kind 0) or sensor-only (1) reservoir
+    "behaviours harvest": 104,    # (size, kind, b): the state noise while harvesting b's demonstration
+    "behaviours test": 105,       # (b,): b's closed-loop test; every readout of b meets the same stream
+    "behaviours shadow": 106,     # (b,): the supervisor shadowing that test
+    "behaviours switch": 107,     # (a, b): the switch from a to b
 }
 
 

@@ -1,6 +1,7 @@
 """Online imitation: the reservoir's readout learns the teacher's command at every step.
 
-:class:`OnlineImitation` is one controller for the episode loop (or the lab's simulation thread).
+:class:`Student` is the learner (a reservoir with an RLS readout: answer, then learn a label);
+:class:`OnlineImitation` is one controller for the episode loop that pairs it with a teacher.
 Every step the frozen teacher says what it would command on the observation (and, with a
 :class:`app.compare.MeanCommand`, its mean command over fresh sensings of the same pose: the
 noise-averaged label); the student's reservoir advances on the same 34 inputs, answers with its
@@ -34,43 +35,90 @@ from sim import Events, Observation, SimState, Simulator
 DRIVERS = ("teacher", "student")
 
 
-class OnlineImitation:
-    """A controller whose student readout learns online from a frozen teacher (module docstring).
+class Student:
+    """The learning student: a reservoir with an RLS readout, taught a label a step.
 
-    Args:
-        teacher: the frozen teacher (a :class:`sim.Controller`; INASY for mean labels).
-        learner: the student's reservoir with its RLS readout.
-        sim: the simulator the run uses (for the initial pose of the mean labels).
-        mean: noise-averaged labels; None labels with the teacher's command.
-        extend_to, extend_from: fit labels of at least ``extend_from`` degrees as
-            +-``extend_to`` (None: as given); the student's turn is still clipped to ``max_turn``.
-        driver: ``"teacher"`` or ``"student"``.
-        window: steps of the rolling NMSE.
+    Each step, :meth:`answer` advances the reservoir on the observation and gives the would-be
+    turn (the readout as it stands, clipped to ``max_turn``); :meth:`learn` then takes one RLS step
+    toward the teacher's label for that state, with labels of at least ``extend_from`` degrees
+    learned as +-``extend_to`` (None: as given). :attr:`rolling` is the NMSE of the would-be
+    turns against the labels over the last ``window`` learned steps.
     """
 
-    def __init__(self, teacher, learner: OnlineESN, sim: Simulator, *, mean: MeanCommand | None = None,
-                 extend_to: float | None = None, extend_from: float | None = None, driver: str = "teacher",
-                 max_turn: float = 15.0, window: int = 1000) -> None:
+    def __init__(self, learner: OnlineESN, *, n_sensors: int = 17, extend_to: float | None = None,
+                 extend_from: float | None = None, max_turn: float = 15.0, window: int = 1000) -> None:
         if extend_to is not None:
             check_extended_target(extend_to, max_turn=max_turn)
             check_extend_from(AT_LIMIT if extend_from is None else extend_from, max_turn=max_turn)
-        self.teacher, self.learner, self.sim, self.mean = teacher, learner, sim, mean
+        if learner.esn.input_dim != 2 * n_sensors:
+            raise ValueError(f"the student's reservoir must take the {2 * n_sensors} sensor inputs, it takes "
+                             f"{learner.esn.input_dim} (context columns are not learned online)")
+        self.learner = learner
         self.extend_to = None if extend_to is None else float(extend_to)
         self.extend_from = AT_LIMIT if extend_from is None else float(extend_from)
         self.max_turn = float(max_turn)
-        self.driver = driver
-        self.learning = True
         self.rolling = RollingNMSE(window)
-        self.name = "RECNA (live)"
-        self.at: SimState = sim.initial_state()
         self.last_label = 0.0
         self.last_would_be = 0.0
-        n = sim.params.n_sensors
-        if learner.esn.input_dim != 2 * n:
-            raise ValueError(f"the student's reservoir must take the {2 * n} sensor inputs, it takes "
-                             f"{learner.esn.input_dim} (context columns are not learned online)")
-        self._n = n
-        self._u = np.zeros(2 * n, dtype=learner.esn.dtype)
+        self._n = n_sensors
+        self._u = np.zeros(2 * n_sensors, dtype=learner.esn.dtype)
+
+    @property
+    def learned_steps(self) -> int:
+        return self.learner.learned_steps
+
+    def reset(self) -> None:
+        """The reservoir back to x = 0 (the readout is kept; a washout follows)."""
+        self.learner.reset()
+
+    def answer(self, observation: Observation) -> float:
+        """Advance the reservoir on ``observation``; return the would-be turn. Once a step,
+        before :meth:`learn`."""
+        u = self._u
+        u[: self._n] = observation.distance
+        u[self._n:] = observation.colour
+        self.last_would_be = min(max(float(self.learner.step(u)), -self.max_turn), self.max_turn)
+        return self.last_would_be
+
+    def learn(self, label: float) -> bool:
+        """One RLS step toward ``label`` (degrees) for the state of the last :meth:`answer`.
+        Returns whether it learned (not during the reservoir's washout)."""
+        self.last_label = float(label)
+        target = label
+        if self.extend_to is not None and abs(label) >= self.extend_from:
+            target = self.extend_to if label > 0 else -self.extend_to
+        learned = self.learner.learn(target)
+        if learned:
+            self.rolling.add(self.last_label, self.last_would_be)
+        return learned
+
+    def freeze(self, **record) -> ESN:
+        """The student as an ordinary fitted model (its readout as it is now); ``record`` joins
+        its training record."""
+        return self.learner.freeze(extra={"extend_saturated": self.extend_to,
+                                          "extend_from": self.extend_from if self.extend_to is not None else None,
+                                          **record})
+
+
+class OnlineImitation:
+    """A controller: the teacher labels every step and the :class:`Student` learns (module
+    docstring); ``driver`` says whose turn moves the robot.
+
+    Args:
+        teacher: the frozen teacher (a :class:`sim.Controller`; INASY for mean labels).
+        student: the learning student.
+        sim: the simulator the run uses (for the initial pose of the mean labels).
+        mean: noise-averaged labels; None labels with the teacher's command.
+        driver: ``"teacher"`` or ``"student"``.
+    """
+
+    def __init__(self, teacher, student: Student, sim: Simulator, *, mean: MeanCommand | None = None,
+                 driver: str = "teacher") -> None:
+        self.teacher, self.student, self.sim, self.mean = teacher, student, sim, mean
+        self.driver = driver
+        self.learning = True
+        self.name = "RECNA (live)"
+        self.at: SimState = sim.initial_state()
 
     @property
     def driver(self) -> str:
@@ -84,11 +132,15 @@ class OnlineImitation:
 
     @property
     def learned_steps(self) -> int:
-        return self.learner.learned_steps
+        return self.student.learned_steps
+
+    @property
+    def rolling(self) -> RollingNMSE:
+        return self.student.rolling
 
     def reset(self) -> None:
         self.teacher.reset()
-        self.learner.reset()
+        self.student.reset()
         self.at = self.sim.initial_state()
 
     def sensed_at(self, state: SimState) -> None:
@@ -98,41 +150,15 @@ class OnlineImitation:
     def act(self, observation: Observation, events: Events) -> float:
         label = self.mean.at(self.at, events) if self.mean is not None else None
         command = self.teacher.act(observation, events)
-        would_be = self.answer(observation)
+        would_be = self.student.answer(observation)
         if self.learning:
-            self.learn(command if label is None else label)
+            self.student.learn(command if label is None else label)
         return command if self._driver == "teacher" else would_be
-
-    def answer(self, observation: Observation) -> float:
-        """Advance the student's reservoir on ``observation``; return its would-be turn (the
-        readout as it stands, clipped to the actuator's limit). Once a step, before :meth:`learn`."""
-        u = self._u
-        u[: self._n] = observation.distance
-        u[self._n:] = observation.colour
-        self.last_would_be = min(max(float(self.learner.step(u)), -self.max_turn), self.max_turn)
-        return self.last_would_be
-
-    def learn(self, label: float) -> bool:
-        """One RLS step toward the teacher's ``label`` (degrees; extended as configured) for the
-        state of the last :meth:`answer`; the rolling NMSE takes (label, would-be turn). Returns
-        whether it learned (not during the reservoir's washout)."""
-        self.last_label = float(label)
-        learned = self.learner.learn(self._target(label))
-        if learned:
-            self.rolling.add(self.last_label, self.last_would_be)
-        return learned
-
-    def _target(self, label: float) -> float:
-        if self.extend_to is not None and abs(label) >= self.extend_from:
-            return self.extend_to if label > 0 else -self.extend_to
-        return label
 
     def freeze(self) -> ESN:
         """The student as an ordinary fitted model (its readout as it is now)."""
-        labels = "mean" if self.mean is not None else "commanded"
-        return self.learner.freeze(extra={"labels": labels, "label_samples": self.mean.samples if self.mean else 0,
-                                          "extend_saturated": self.extend_to,
-                                          "extend_from": self.extend_from if self.extend_to is not None else None})
+        return self.student.freeze(labels="mean" if self.mean is not None else "commanded",
+                                   label_samples=self.mean.samples if self.mean is not None else 0)
 
 
 class OnlineRun:

@@ -11,7 +11,7 @@ from app.cli import main
 from app.compare import MeanCommand
 from app.demo import label_generator, load_demo, record_demo
 from app.episode import run_generators
-from app.online import OnlineImitation, learn_online
+from app.online import OnlineImitation, Student, learn_online
 from app.recna import training_targets
 from reservoir import ESN, OnlineESN, RLSParams, RLSReadout
 from sim import RobotParams, Simulator
@@ -47,7 +47,8 @@ def imitation_for(e1, teacher_file, seed: int, *, label_samples: int = 0, size: 
     teacher = load_teacher(teacher_file, rng=run_generators(seed)[1])
     mean = MeanCommand(teacher, e1, label_samples, label_generator(seed)) if label_samples else None
     learner = OnlineESN(small_esn(size), washout=50, params=RLSParams(initial_scale=10.0))
-    return OnlineImitation(teacher, learner, e1, mean=mean, **kwargs)
+    driver = kwargs.pop("driver", "teacher")
+    return OnlineImitation(teacher, Student(learner, **kwargs), e1, mean=mean, driver=driver)
 
 
 def test_teacher_driven_learning_is_the_recording_and_its_rls_fit(e1, teacher_file, tmp_path):
@@ -68,8 +69,8 @@ def test_teacher_driven_learning_is_the_recording_and_its_rls_fit(e1, teacher_fi
     targets = training_targets(demo, labels="mean", extend_to=35.0, extend_from=10.0)
     offline = RLSReadout(60, params=RLSParams(initial_scale=10.0))
     offline.update_many(small_esn().run(demo.inputs)[50:], targets[50:])
-    np.testing.assert_allclose(imitation.learner.readout.W_out, offline.W_out, rtol=1e-5, atol=1e-6)
-    np.testing.assert_allclose(imitation.learner.readout.b_out, offline.b_out, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(imitation.student.learner.readout.W_out, offline.W_out, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(imitation.student.learner.readout.b_out, offline.b_out, rtol=1e-5, atol=1e-6)
 
 
 def test_the_rolling_nmse_falls_as_the_student_learns(e1, teacher_file):
@@ -92,7 +93,7 @@ def test_after_the_hand_over_the_student_drives_and_goes_on_learning(e1, teacher
 
     def act(observation, events):
         turn = original_act(observation, events)
-        turns.append((imitation.driver, turn, imitation.last_would_be))
+        turns.append((imitation.driver, turn, imitation.student.last_would_be))
         return turn
 
     imitation.act = act
@@ -100,7 +101,7 @@ def test_after_the_hand_over_the_student_drives_and_goes_on_learning(e1, teacher
     assert all(driver == "teacher" for driver, _, _ in turns[:hand_over])
     assert all(driver == "student" and turn == would_be for driver, turn, would_be in turns[hand_over:])
     assert imitation.learned_steps == steps - 50
-    assert not np.array_equal(imitation.learner.readout.W_out, teacher_only.learner.readout.W_out)
+    assert not np.array_equal(imitation.student.learner.readout.W_out, teacher_only.student.learner.readout.W_out)
     summary = run.summary()
     assert summary["steps_teacher_driving"] == hand_over and summary["steps_student_driving"] == 1000
     assert summary["collisions_teacher_driving"] + summary["collisions_student_driving"] == run.result.collisions
@@ -116,12 +117,12 @@ def test_switching_learning_off_freezes_the_readout_but_the_student_still_drives
     for t in range(400):
         if t == 200:
             imitation.learning = False
-            weights = imitation.learner.readout.W_out
+            weights = imitation.student.learner.readout.W_out
         turn = imitation.act(observation, events)
         state, observation, events = e1.step(state, turn, np.random.default_rng(t))
         imitation.sensed_at(state)
     assert imitation.learned_steps == 150
-    np.testing.assert_array_equal(imitation.learner.readout.W_out, weights)
+    np.testing.assert_array_equal(imitation.student.learner.readout.W_out, weights)
     with pytest.raises(ValueError, match="driver"):
         imitation.driver = "nobody"
 

@@ -13,7 +13,7 @@ from app.demo import label_generator
 from app.episode import run_generators
 from app.errors import UsageError, check_option
 from app.experiments.plan import FULL
-from app.online import OnlineImitation, learn_online
+from app.online import OnlineImitation, Student, learn_online
 from app.output import emit, progress
 from app.recna import AT_LIMIT, check_extend_from, check_extended_target
 from reservoir import ESN, PRESETS, ESNConfig, OnlineESN, ReservoirFileError, RLSParams
@@ -88,8 +88,9 @@ def run(args: argparse.Namespace) -> int:
         mean = check_option("--label-samples", MeanCommand, teacher, sim, args.label_samples,
                             label_generator(args.seed))
     learner = OnlineESN(ESN(config, seed=args.network_seed, index=args.index), params=params, washout=args.washout)
-    imitation = OnlineImitation(teacher, learner, sim, mean=mean, extend_to=args.extend_saturated,
-                                extend_from=args.extend_from)
+    student = Student(learner, n_sensors=sim.params.n_sensors, extend_to=args.extend_saturated,
+                      extend_from=args.extend_from)
+    imitation = OnlineImitation(teacher, student, sim, mean=mean)
     with progress(args.steps, f"learn online {world.name}") as bar:
         record = learn_online(sim, imitation, args.steps, sim_rng, hand_over_at=args.hand_over_at,
                               progress=lambda done: bar.update(done - bar.n))
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
                "seed": args.seed, "config": args.config, "size": config.size, "input_scaling": config.input_scaling,
                "network_seed": args.network_seed, "index": args.index, "label_samples": args.label_samples,
                "extend_saturated": args.extend_saturated,
-               "extend_from": imitation.extend_from if args.extend_saturated is not None else None,
+               "extend_from": student.extend_from if args.extend_saturated is not None else None,
                "forgetting": params.forgetting, "initial_scale": params.initial_scale, "washout": args.washout,
                **record.summary()}
     s = record.summary()

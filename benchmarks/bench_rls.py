@@ -10,7 +10,11 @@ run with 100,000 updates). Prints
    * the plain numpy form of the same update (``P z``, then ``P -= outer(k, P z)``), the
      textbook version the compiled kernel replaces,
    * one closed-loop step of the 400-unit reservoir itself (``ESN.advance``, float32);
-2. stability: 1,000,000 updates of that readout on RECNA1 states of the robot in E1 (the
+2. the closed loop in E1 with a 400-unit student learning live (``app.online``, the per-step
+   Python loop the lab and ``recna learn-online`` run), in steps per second, variants
+   alternating: INASY driving alone; INASY driving while the student learns its commands; the
+   same with noise-averaged labels over 16 sensings; the student driving while INASY labels;
+3. stability: 1,000,000 updates of that readout on RECNA1 states of the robot in E1 (the
    reflex-only controller driving 30,000 steps, its states cycled), then whether P is exactly
    symmetric and positive definite (Cholesky), its smallest eigenvalue, and how far the online
    readout's outputs are from the ridge fit with the matching regulariser on the same samples.
@@ -28,7 +32,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from reservoir import ESN, RidgeAccumulator, RLSParams, RLSReadout  # noqa: E402
+from reservoir import ESN, OnlineESN, RidgeAccumulator, RLSParams, RLSReadout  # noqa: E402
 
 SIZE = 400
 
@@ -98,6 +102,43 @@ def timing(states: np.ndarray, inputs: np.ndarray, rounds: int, calls: int) -> N
           f"update / reservoir step: {compiled / medians['reservoir step']:.2f}x (goal: update <= 60 µs)")
 
 
+def live_loop(rounds: int, steps: int) -> None:
+    from app.compare import MeanCommand
+    from app.episode import run_episode, run_generators
+    from app.online import OnlineImitation, Student
+    from sim import RobotParams, Simulator
+    from teacher import Inasy
+    from worlds import load_world
+
+    sim = Simulator(load_world("E1"), RobotParams())
+    sim_rng, ctrl_rng = run_generators(0)
+    teacher = Inasy(rng=ctrl_rng, learning=False)
+
+    def imitation(driver: str, samples: int) -> OnlineImitation:
+        learner = OnlineESN(ESN.preset("RECNA1", input_dim=34, seed=0, input_scaling=5.0))
+        mean = MeanCommand(teacher, sim, samples, np.random.default_rng(1)) if samples else None
+        return OnlineImitation(teacher, Student(learner, extend_to=35.0, extend_from=10.0), sim, mean=mean,
+                               driver=driver)
+
+    variants = {"INASY alone": lambda: teacher,
+                "INASY + student learning": lambda: imitation("teacher", 0),
+                "  ... labels over 16 sensings": lambda: imitation("teacher", 16),
+                "student driving, INASY labels": lambda: imitation("student", 0)}
+    rates: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(rounds):
+        for name, make in variants.items():
+            controller = make()
+            watchers = (lambda t, state, o, turn, e, new_state: controller.sensed_at(new_state),) \
+                if hasattr(controller, "sensed_at") else ()
+            result = run_episode(sim, controller, steps, np.random.default_rng(2), watchers=watchers)
+            rates[name].append(result.steps_per_second)
+    print(f"closed loop in E1, 400-unit student, medians of {rounds} rounds x {steps:,} steps:")
+    base = statistics.median(rates["INASY alone"])
+    for name, values in rates.items():
+        rate = statistics.median(values)
+        print(f"  {name:<32} {rate:8,.0f} steps/s  ({1e6 / rate:6.1f} µs a step, {base / rate:.2f}x INASY alone's)")
+
+
 def stability(states: np.ndarray, updates: int) -> None:
     readout = RLSReadout(SIZE, params=RLSParams())
     accumulator = RidgeAccumulator(SIZE, 1)
@@ -135,6 +176,7 @@ def main() -> None:
     esn = ESN.preset("RECNA1", input_dim=34, seed=0, input_scaling=5.0)
     states = esn.run(inputs)
     timing(states, inputs, rounds=3 if args.quick else 7, calls=1_000 if args.quick else 3_000)
+    live_loop(rounds=3 if args.quick else 5, steps=1_000 if args.quick else 3_000)
     stability(states, 100_000 if args.quick else 1_000_000)
 
 

@@ -12,11 +12,13 @@ toward the target y_d is::
 started from w = 0 and P = initial_scale * I. With lam = 1 the readout after n updates is
 exactly the ridge regression on those n samples with the absolute regulariser
 delta = 1 / initial_scale on every coefficient, the bias included:
-w = Yᵀ Z (Zᵀ Z + delta I)⁻¹. The rank-one term is applied as P <- P - g gᵀ with
-g = P z / sqrt(lam + zᵀ P z), so P stays exactly symmetric in floating point (g_i g_j and
-g_j g_i are the same product); float64 keeps it positive definite over millions of updates
-(tests/test_rls.py runs 1,000,000). The term is applied lazily, in the same pass over P as the
-next step's P z, so a step reads and writes P once. With lam < 1 the old samples' weight decays as lam^age, and P grows as 1/lam a step in any
+w = Yᵀ Z (Zᵀ Z + delta I)⁻¹. P is stored as its upper triangle, row after row (half the
+memory a step reads and writes), so it is symmetric by construction; float64 keeps it positive
+definite over millions of updates (tests/test_rls.py runs 1,000,000). The rank-one term is
+applied lazily, in the same pass over P as the next step's P z, so a step reads and writes the
+triangle once.
+
+With lam < 1 the old samples' weight decays as lam^age, and P grows as 1/lam a step in any
 direction the states do not excite ("covariance wind-up": reservoir states span few directions,
 and 0.9995 ** -1,000,000 overflows). So a step divides by less than lam where dividing by lam
 would lift P's trace above its start, initial_scale * (N + 1): by just enough to keep the trace
@@ -84,7 +86,7 @@ class RLSReadout:
         self.n_features = n_features
         self.n_outputs = n_outputs
         size = n_features + 1
-        self._P = np.eye(size) * float(params.initial_scale)
+        self._P = _packed_identity(size) * float(params.initial_scale)  # upper triangle, by rows
         self._w = np.zeros((n_outputs, size))
         self._z = np.ones(size)
         self._pending = np.zeros(size)  # P's rank-one update not yet applied (_rls_step)
@@ -156,13 +158,13 @@ class RLSReadout:
     def inverse_correlation(self) -> np.ndarray:
         """P, the (N+1) x (N+1) inverse correlation matrix (a copy; the bias is the last row)."""
         _apply_pending(self._P, self._pending, self._book)
-        return self._P.copy()
+        return _unpacked(self._P, self.n_features + 1)
 
     def is_positive_definite(self) -> bool:
         """Whether P is (numerically) positive definite: its Cholesky factorisation succeeds."""
         _apply_pending(self._P, self._pending, self._book)
         try:
-            np.linalg.cholesky(self._P)
+            np.linalg.cholesky(_unpacked(self._P, self.n_features + 1))
         except np.linalg.LinAlgError:
             return False
         return True
@@ -176,26 +178,55 @@ class RLSReadout:
             raise ValueError("state must be finite")
 
 
+def _packed_identity(n: int) -> np.ndarray:
+    """The n x n identity as its upper triangle, row after row."""
+    packed = np.zeros(n * (n + 1) // 2)
+    packed[np.concatenate([[0], np.cumsum(np.arange(n, 1, -1))])] = 1.0
+    return packed
+
+
+def _unpacked(packed: np.ndarray, n: int) -> np.ndarray:
+    """The full symmetric n x n matrix of an upper triangle stored row after row."""
+    full = np.zeros((n, n))
+    full[np.triu_indices(n)] = packed
+    lower = np.tril_indices(n, -1)
+    full[lower] = full.T[lower]
+    return full
+
+
 @njit(cache=True, nogil=True, fastmath={"contract", "reassoc", "nsz", "arcp"})
 def _rls_step(P, w, z, target, lam, pending, book, g, prior):
     """One RLS update of w (O, n) by z (n,) toward target (O,); prior (O,) <- w z before it.
 
-    ``book`` is [shrink, trace of the true P, trace bound]. P's rank-one update is applied
-    lazily: the true matrix is (P - p pᵀ) * shrink with p = ``pending``. This call first applies it while computing P z in the same pass over P
-    (one read and one write of P a step instead of a read for P z and a read and write for the
-    update), then leaves its own update pending. Only the sums are reassociated; each element
-    of a rank-one term is one product p_i p_j, so P stays exactly symmetric. ``g`` is scratch.
+    ``P`` is the upper triangle of the n x n matrix, row after row. ``book`` is [shrink, trace
+    of the true P, trace bound]. P's rank-one update is applied lazily: the true matrix is
+    (P - p pᵀ) * shrink with p = ``pending``. This call first applies it while computing P z in
+    the same pass over the triangle (row i gives its own entry of P z and adds to the later
+    ones), then leaves its own update pending. ``g`` is scratch.
     """
     n = z.shape[0]
     scale = book[0]
     for i in range(n):
+        g[i] = 0.0
+    start = 0
+    for i in range(n):
         p_i = pending[i]
-        s = 0.0
-        for j in range(n):
-            value = (P[i, j] - p_i * pending[j]) * scale
-            P[i, j] = value
-            s += value * z[j]
-        g[i] = s
+        z_i = z[i]
+        length = n - i
+        row = P[start:start + length]
+        later_p = pending[i:]
+        later_z = z[i:]
+        later_g = g[i:]
+        value = (row[0] - p_i * later_p[0]) * scale
+        row[0] = value
+        own = value * z_i
+        for j in range(1, length):
+            value = (row[j] - p_i * later_p[j]) * scale
+            row[j] = value
+            own += value * later_z[j]
+            later_g[j] += value * z_i
+        g[i] += own
+        start += length
     denominator = lam
     for i in range(n):
         denominator += z[i] * g[i]
@@ -230,16 +261,18 @@ def _rls_many(P, w, states, targets, lam, pending, book, z, g, priors):
 
 @njit(cache=True, nogil=True)
 def _apply_pending(P, pending, book):
-    """Make P the true matrix: P <- (P - p pᵀ) * shrink; then nothing is pending (and the
-    tracked trace is recomputed)."""
-    n = P.shape[0]
+    """Make the packed P the true matrix: P <- (P - p pᵀ) * shrink; then nothing is pending (and
+    the tracked trace is recomputed)."""
+    n = pending.shape[0]
     scale = book[0]
     trace = 0.0
+    start = 0
     for i in range(n):
         p_i = pending[i]
-        for j in range(n):
-            P[i, j] = (P[i, j] - p_i * pending[j]) * scale
-        trace += P[i, i]
+        for j in range(i, n):
+            P[start + j - i] = (P[start + j - i] - p_i * pending[j]) * scale
+        trace += P[start]
+        start += n - i
     for i in range(n):
         pending[i] = 0.0
     book[0] = 1.0

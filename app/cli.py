@@ -20,7 +20,7 @@ import sys
 import threading
 from types import ModuleType
 
-from app.errors import Terminated, UsageError
+from app.errors import Terminated, UsageError, one_line
 from worlds.errors import BadFileError
 
 import app.commands as _commands_pkg
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(module.run(args) or 0)
     except errors as exc:
-        print(f"recna {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"recna {args.command}: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         terminated = isinstance(exc, Terminated)
@@ -80,14 +80,6 @@ def _terminate(signum, frame) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)   # a second SIGTERM ends the process at once
     stop_local_pools()
     raise Terminated()
-
-
-def _one_line(exc: BaseException) -> str:
-    if isinstance(exc, OSError) and exc.filename is not None:
-        text = f"{exc.filename}: {exc.strerror or exc}"
-    else:
-        text = str(exc)
-    return " ".join(text.split())
 
 
 if __name__ == "__main__":

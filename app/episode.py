@@ -29,6 +29,41 @@ class Watcher(Protocol):
 
 
 @dataclass
+class EventTally:
+    """What one episode's steps produced: collisions, captures, respawns and the steps they
+    happened at. :func:`run_episode` and the lab's live run both count through :meth:`count`,
+    so a collision is counted in one place."""
+
+    collisions: int = 0
+    captures: int = 0
+    collision_steps: list[int] = field(default_factory=list)
+    capture_steps: list[int] = field(default_factory=list)
+    respawn_steps: list[int] = field(default_factory=list)
+
+    def count(self, t: int, events: Events) -> None:
+        """Add the events of step ``t`` (a collision once per contact episode, every capture)."""
+        if events is NO_EVENTS:
+            return
+        if events.collision:
+            self.collisions += 1
+            self.collision_steps.append(t)
+        if events.captures:
+            self.captures += len(events.captures)
+            self.capture_steps.append(t)
+        if events.respawned:
+            self.respawn_steps.append(t)
+
+
+def step_once(sim: Simulator, controller: Controller, state: SimState, observation: Observation,
+              events: Events, rng: np.random.Generator) -> tuple[float, SimState, Observation, Events]:
+    """One step of the loop: ``turn = controller.act(observation, events)``, then
+    ``sim.step(state, turn, rng)``. Returns (turn, new state, new observation, new events)."""
+    turn = controller.act(observation, events)
+    new_state, new_observation, new_events = sim.step(state, turn, rng)
+    return turn, new_state, new_observation, new_events
+
+
+@dataclass
 class RunResult:
     steps: int
     collisions: int
@@ -81,16 +116,12 @@ def run_episode(sim: Simulator, controller: Controller, steps: int, rng: np.rand
     events: Events = NO_EVENTS
     poses = np.empty((steps, 3)) if record else None
     turns = np.empty(steps) if record else None
-    collisions = captures = 0
-    capture_steps: list[int] = []
-    respawn_steps: list[int] = []
-    collision_steps: list[int] = []
+    tally = EventTally()
     xy = np.empty((steps, 2))
     started = time.perf_counter()
     done = 0
     for t in range(steps):
-        turn = controller.act(observation, events)
-        new_state, new_observation, events = sim.step(state, turn, rng)
+        turn, new_state, new_observation, events = step_once(sim, controller, state, observation, events, rng)
         for watch in watchers:
             watch(t, state, observation, turn, events, new_state)
         state, observation = new_state, new_observation
@@ -99,15 +130,7 @@ def run_episode(sim: Simulator, controller: Controller, steps: int, rng: np.rand
         if record:
             poses[t] = state.x, state.y, state.heading
             turns[t] = turn
-        if events is not NO_EVENTS:
-            if events.collision:
-                collisions += 1
-                collision_steps.append(t)
-            if events.captures:
-                captures += len(events.captures)
-                capture_steps.append(t)
-            if events.respawned:
-                respawn_steps.append(t)
+        tally.count(t, events)
         done = t + 1
         if done % progress_every == 0:
             if progress is not None:
@@ -116,7 +139,8 @@ def run_episode(sim: Simulator, controller: Controller, steps: int, rng: np.rand
                 break
     seconds = time.perf_counter() - started
     grid.visit_many(xy[:done])
-    return RunResult(steps=done, collisions=collisions, captures=captures, coverage=grid.coverage,
+    return RunResult(steps=done, collisions=tally.collisions, captures=tally.captures, coverage=grid.coverage,
                      seconds=seconds, poses=poses[:done] if record else None,
-                     turns=turns[:done] if record else None, capture_steps=capture_steps,
-                     respawn_steps=respawn_steps, collision_steps=collision_steps, final_state=state)
+                     turns=turns[:done] if record else None, capture_steps=tally.capture_steps,
+                     respawn_steps=tally.respawn_steps, collision_steps=tally.collision_steps,
+                     final_state=state)

@@ -20,3 +20,13 @@ def check_option(option: str, check: Callable[..., Any], *args: Any, note: str =
         return check(*args)
     except ValueError as exc:
         raise error(f"{option}: {exc}{note}") from None
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as the one line a user is shown: its message with whitespace collapsed
+    (an OSError with a file name as ``file: reason``)."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        text = f"{exc.filename}: {exc.strerror or exc}"
+    else:
+        text = str(exc)
+    return " ".join(text.split())

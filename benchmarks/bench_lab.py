@@ -1,5 +1,7 @@
-"""Benchmark the lab: the server-side cost of one dashboard frame, and the simulation speed
-while the view refreshes at 30 Hz with a 600-unit RECNA (RECNA3) driving. Prints medians.
+"""Benchmark the lab: the server-side cost of one dashboard frame, the simulation speed while
+the view refreshes at 30 Hz with a 600-unit RECNA (RECNA3) driving, and what the place-field
+view adds. Prints medians; the place field's cost is measured side by side with it off, in
+alternating one-second windows of the same run.
 
     .venv/bin/python benchmarks/bench_lab.py
 """
@@ -16,6 +18,23 @@ import viser
 from app.lab.core import FitSpec, LabCore
 from app.lab.dashboard import Dashboard
 
+WINDOWS = 6                 # one-second windows per setting
+
+
+def window(core: LabCore, dash: Dashboard) -> tuple[list[float], list[float], float]:
+    """One second with the view at 30 Hz: (frame wall times, frame CPU times, steps per second)."""
+    frames, cpu = [], []
+    n0, t0 = core.total, time.perf_counter()
+    next_t = t0
+    while time.perf_counter() - t0 < 1.0:
+        f0, c0 = time.perf_counter(), time.thread_time()
+        dash.frame()
+        frames.append(time.perf_counter() - f0)
+        cpu.append(time.thread_time() - c0)
+        next_t += 1 / 30
+        time.sleep(max(0.0, next_t - time.perf_counter()))
+    return frames, cpu, (core.total - n0) / (time.perf_counter() - t0)
+
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
@@ -29,27 +48,26 @@ def main() -> None:
         core.drive_with(model).result(5)
         server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
         dash = Dashboard(core, server, fps=30.0)
+        results = {"off": ([], [], []), "on": ([], [], [])}
         try:
-            frames, cpu, rates = [], [], []
-            for _ in range(5):                         # 5 windows of 1 s with the view at 30 Hz
-                n0, t0 = core.total, time.perf_counter()
-                next_t = t0
-                while time.perf_counter() - t0 < 1.0:
-                    f0, c0 = time.perf_counter(), time.thread_time()
-                    dash.frame()
-                    frames.append(time.perf_counter() - f0)
-                    cpu.append(time.thread_time() - c0)
-                    next_t += 1 / 30
-                    time.sleep(max(0.0, next_t - time.perf_counter()))
-                rates.append((core.total - n0) / (time.perf_counter() - t0))
+            for i in range(2 * WINDOWS):
+                setting = "on" if i % 2 else "off"
+                dash.place.show.value = "a reservoir unit" if setting == "on" else "off"
+                frames, cpu, rate = window(core, dash)
+                results[setting][0].extend(frames)
+                results[setting][1].extend(cpu)
+                results[setting][2].append(rate)
             print(f"driver: {core.driver_name} ({core.models[model].esn.size} units), "
-                  f"training NMSE {core.models[model].esn.training_nmse:.4f}")
-            print(f"frame (server side): median CPU {statistics.median(cpu) * 1e3:.3f} ms (goal <= 3 ms); "
-                  f"wall {statistics.median(frames) * 1e3:.3f} ms median, "
-                  f"p95 {sorted(frames)[int(0.95 * len(frames))] * 1e3:.3f} ms over {len(frames)} frames "
-                  f"(wall includes waiting for the GIL and the step lock while the simulation runs flat out)")
-            print(f"simulation with the view at 30 Hz: median {statistics.median(rates):,.0f} steps/s "
-                  f"(goal >= 5,000)")
+                  f"training NMSE {core.models[model].esn.training_nmse:.4f}; machine: 2 cores, shared")
+            for setting, (frames, cpu, rates) in results.items():
+                print(f"place field {setting:>3}: frame (server side) median CPU {statistics.median(cpu) * 1e3:.3f} ms "
+                      f"(goal <= 3 ms); wall {statistics.median(frames) * 1e3:.3f} ms median, "
+                      f"p95 {sorted(frames)[int(0.95 * len(frames))] * 1e3:.3f} ms over {len(frames)} frames; "
+                      f"simulation median {statistics.median(rates):,.0f} steps/s (goal >= 5,000)")
+            added = statistics.median(results["on"][1]) - statistics.median(results["off"][1])
+            print(f"the place field adds {added * 1e3:.3f} ms CPU a frame (goal <= 0.5 ms); steps/s on/off: "
+                  f"{statistics.median(results['on'][2]) / statistics.median(results['off'][2]):.2f}")
+            print("(wall includes waiting for the GIL and the step lock while the simulation runs flat out)")
         finally:
             dash.stop()
             core.stop()

@@ -32,8 +32,8 @@ def _near(a, b, tol=6.0):
 
 def test_draw_save_reload_and_drive(tmp_path):
     need_browser()
-    from app.lab.dashboard import camera_for
-    from app.lab.editor_panel import world_to_screen
+    from app.lab.camera import camera_for
+    from app.lab.camera import world_to_screen
     from worlds import loads_world
 
     ARTIFACTS.mkdir(exist_ok=True)
@@ -43,15 +43,15 @@ def test_draw_save_reload_and_drive(tmp_path):
             ctx = launch_chromium(p, tmp_path / "chromium", accept_downloads=True)
             page = ctx.new_page()
             page.goto(f"http://127.0.0.1:{server.get_port()}")
-            page.get_by_role("button", name="Learn", exact=True).wait_for(timeout=20000)
+            page.get_by_role("button", name="Run the whole pipeline").wait_for(timeout=20000)
             client = wait_for(lambda: next(iter(server.get_clients().values()), None), what="a client")
 
-            # open the folder and enter edit mode
-            page.get_by_text("Edit world", exact=True).first.click()
+            # open the tab and enter edit mode
+            page.get_by_role("tab", name="Edit world").click()
             page.get_by_role("button", name="Edit world").click()
             wait_for(lambda: panel.active, what="edit mode")
             assert not core.playing
-            panel._width.value, panel._height.value = W, H
+            panel.width.value, panel.height.value = W, H
             page.get_by_role("button", name="New empty world").click()
             wait_for(lambda: panel.editor.world.bounds == (0.0, 0.0, W, H), what="a new world")
 
@@ -137,6 +137,7 @@ def test_draw_save_reload_and_drive(tmp_path):
             wait_for(lambda: core.sim.world == saved and core.playing, what="the lab in the drawn world")
             t0 = core.snapshot().t
             wait_for(lambda: core.snapshot().t > t0 + 60, what="steps in the new world")
+            page.get_by_role("tab", name="Lab").click()            # the status line is on the lab's tab
             status = page.get_by_text(re.compile(r"step \d"))
             status.first.wait_for(timeout=10000)
             page.get_by_text(saved.name, exact=False).first.wait_for(timeout=10000)

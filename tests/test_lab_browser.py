@@ -50,27 +50,29 @@ def test_lab_in_a_browser(tmp_path):
             ctx = launch_chromium(p, tmp_path / "chromium")
             page = ctx.new_page()
             page.goto(f"http://127.0.0.1:{server.get_port()}")
-            page.get_by_role("button", name="Learn", exact=True).wait_for(timeout=20000)
+            page.get_by_role("button", name="Run the whole pipeline").wait_for(timeout=20000)
             page.wait_for_timeout(2500)
             assert _arena_pixels(page, ARTIFACTS / "lab-1-start.png") > 5000, \
                 "the arena (blue walls and obstacles) is not on the canvas"
 
+            for folder in ("Teacher (INASY)", "Demonstrations", "RECNA"):      # the expert's panels
+                page.get_by_text(folder, exact=True).first.click()
             page.get_by_role("button", name="Learn", exact=True).click()
             wait_for(lambda: core.learning, what="learning on")
             page.wait_for_timeout(1500)
             page.get_by_role("button", name="Stop learning").click()
             # small step counts through the GUI fields, then Record
-            dash._rec_steps.value = 400
-            page.get_by_role("button", name="Record").click()
+            dash.record.steps.value = 400
+            page.get_by_role("button", name="Record", exact=True).click()
             wait_for(lambda: core.recordings, timeout=30, what="a recording")
-            wait_for(lambda: dash._train_on.value in core.recordings, what="recording listed")
-            dash._preset.value = "custom"
-            dash._size.value = 40
-            dash._ridge.value = 1e-4
-            page.get_by_role("button", name="Fit").click()
+            wait_for(lambda: dash.fit.train_on.value in core.recordings, what="recording listed")
+            dash.fit.preset.value = "custom"
+            dash.fit.size.value = 40
+            dash.fit.ridge.value = 1e-4
+            page.get_by_role("button", name="Fit", exact=True).click()
             wait_for(lambda: core.models, timeout=60, what="a fitted readout")
             page.get_by_text("NMSE", exact=False).first.wait_for(timeout=20000)
-            wait_for(lambda: dash._readout.value in core.models, what="readout listed")
+            wait_for(lambda: dash.drive.readout.value in core.models, what="readout listed")
             page.get_by_role("button", name="Drive with: RECNA").click()
             wait_for(lambda: core.driver_name in core.models, what="RECNA driving")
             page.get_by_text(f"driving: {core.driver_name}", exact=False).first.wait_for(timeout=10000)
@@ -86,16 +88,16 @@ def test_lab_in_a_browser(tmp_path):
             assert _arena_pixels(other, ARTIFACTS / "lab-3-second-tab.png") > 5000
             # Data aggregation: the model drives a recording the teacher labels; fit on both.
             model = core.driver_name
-            wait_for(lambda: model in dash._rec_driver.options, what="the model offered as a driver")
-            dash._rec_driver.value = model
+            wait_for(lambda: model in dash.record.driver.options, what="the model offered as a driver")
+            dash.record.driver.value = model
             first = set(core.recordings)
-            page.get_by_role("button", name="Record").click()
+            page.get_by_role("button", name="Record", exact=True).click()
             wait_for(lambda: len(core.recordings) == 2, timeout=30, what="the aggregated recording")
             (agg,) = set(core.recordings) - first
-            wait_for(lambda: agg in dash._also_train_on.options, what="recording offered to train on")
-            dash._train_on.value = next(iter(first))
-            dash._also_train_on.value = agg
-            page.get_by_role("button", name="Fit").click()
+            wait_for(lambda: agg in dash.fit.also_train_on.options, what="recording offered to train on")
+            dash.fit.train_on.value = next(iter(first))
+            dash.fit.also_train_on.value = agg
+            page.get_by_role("button", name="Fit", exact=True).click()
             wait_for(lambda: len(core.models) == 2, timeout=60, what="a readout fitted on both")
             page.get_by_text(" + ", exact=False).first.wait_for(timeout=20000)
             page.screenshot(path=str(ARTIFACTS / "lab-4-aggregation.png"), full_page=True)
@@ -111,5 +113,41 @@ def test_lab_in_a_browser(tmp_path):
             page.screenshot(path=str(ARTIFACTS / "lab-5-labels.png"))
             page.get_by_text("Hard turns from").first.scroll_into_view_if_needed()
             page.screenshot(path=str(ARTIFACTS / "lab-6-hard-turns.png"))
+            ctx.close()
+    assert lab_threads() == []
+
+
+def test_start_here_pipeline_and_place_field_in_a_browser(tmp_path):
+    """A newcomer's path: the first screen, "Run the whole pipeline" to "RECNA drives", then a
+    reservoir unit's place field over the arena. Screenshots: artifacts/start-*.png."""
+    need_browser()
+    ARTIFACTS.mkdir(exist_ok=True)
+    with running_lab(tmp_path, start_dashboard=True, speed=30.0) as (core, server, dash):
+        with sync_playwright() as p:
+            ctx = launch_chromium(p, tmp_path / "chromium")
+            page = ctx.new_page()
+            page.goto(f"http://127.0.0.1:{server.get_port()}")
+            page.get_by_role("button", name="Run the whole pipeline").wait_for(timeout=20000)
+            page.wait_for_timeout(2500)
+            assert _arena_pixels(page, ARTIFACTS / "start-1-first-screen.png") > 5000
+            dash.start_here.learn_steps.value = 3000          # short, so the test is quick
+            dash.start_here.record_steps.value = 1500
+            page.get_by_role("button", name="Run the whole pipeline").click()
+            page.get_by_text("RECNA drives", exact=False).first.wait_for(timeout=120000)
+            wait_for(lambda: core.driver_name in core.models, what="RECNA driving")
+            assert core.speed == 30.0 and core.steps_learned >= 3000
+            page.get_by_text("Whole pipeline", exact=False).first.wait_for(timeout=10000)
+            page.wait_for_timeout(1500)
+            assert _arena_pixels(page, ARTIFACTS / "start-2-recna-drives.png") > 5000
+            # the place field of a reservoir unit, gathered while RECNA drives
+            core.set_speed(3000.0).result(5)
+            page.get_by_text("Place field", exact=True).first.click()
+            dash.place.show.value = "a reservoir unit"
+            wait_for(lambda: (v := core.place_field()) is not None and v.samples > 3000, timeout=60,
+                     what="a place field")
+            page.get_by_text("purple", exact=False).first.wait_for(timeout=10000)
+            page.wait_for_timeout(1500)
+            page.screenshot(path=str(ARTIFACTS / "start-3-place-field.png"))
+            assert dash.place.view.handle is not None
             ctx.close()
     assert lab_threads() == []

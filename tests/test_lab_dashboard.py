@@ -11,7 +11,8 @@ import pytest
 viser = pytest.importorskip("viser")
 
 from app.lab.core import INASY, REFLEX, LabCore  # noqa: E402
-from app.lab.dashboard import Dashboard, camera_for  # noqa: E402
+from app.lab.camera import camera_for
+from app.lab.dashboard import Dashboard  # noqa: E402
 from tests.lab_helpers import lab_threads, running_lab, wait_for  # noqa: E402
 
 
@@ -31,46 +32,46 @@ def test_frames_draw_the_world_and_stay_cheap(lab):
         times.append(time.perf_counter() - t0)
     assert np.median(times) < 0.01
     # the trail is kept in frozen chunks plus a live tail, bounded by the trail length
-    assert 1 <= len(dash._frozen) <= core.trail_steps // 256 + 2
-    assert dash._rays.points.shape == (17, 2, 3)
+    assert 1 <= len(dash.trail.frozen) <= core.trail_steps // 256 + 2
+    assert dash.robot.drawn_rays().shape == (17, 2, 3)
 
 
 def test_buttons_drive_the_lab(lab):
     core, dash = lab
-    dash._learn.value = True
+    dash.teacher.learn.value = True
     wait_for(lambda: core.learning, what="learning on")
-    dash._stop_learn.value = True
+    dash.teacher.stop_learning.value = True
     wait_for(lambda: not core.learning, what="learning off")
-    dash._rec_steps.value = 300
-    dash._record.value = True
+    dash.record.steps.value = 300
+    dash.record.record.value = True
     wait_for(lambda: core.recordings, what="a recording")
     dash.frame()
-    assert dash._train_on.value in core.recordings
-    dash._preset.value = "custom"
-    dash._size.value = 30
-    dash._ridge.value = 1e-4
-    dash._fit.value = True
+    assert dash.fit.train_on.value in core.recordings
+    dash.fit.preset.value = "custom"
+    dash.fit.size.value = 30
+    dash.fit.ridge.value = 1e-4
+    dash.fit.fit.value = True
     wait_for(lambda: core.models, timeout=60, what="a fitted readout")
     dash.frame()
-    assert dash._readout.value in core.models
-    dash._drive_recna.value = True
+    assert dash.drive.readout.value in core.models
+    dash.drive.recna.value = True
     wait_for(lambda: core.driver_name in core.models, what="RECNA driving")
-    wait_for(lambda: "NMSE" in dash._fit_md.content or dash.frame(), what="NMSE shown")
-    dash._recna_drift.value = 1.5
+    wait_for(lambda: "NMSE" in dash.fit.state.content or dash.frame(), what="NMSE shown")
+    dash.drive.drift.value = 1.5
     wait_for(lambda: getattr(core._driver, "drift_std_deg", None) == 1.5, what="RECNA drifting")
-    dash._drive_reflex.value = True
+    dash.drive.reflex.value = True
     wait_for(lambda: core.driver_name == REFLEX, what="reflex driving")
-    dash._drive_inasy.value = True
+    dash.drive.inasy.value = True
     wait_for(lambda: core.driver_name == INASY, what="INASY driving")
-    dash._play.value = True
+    dash.run.play.value = True
     wait_for(lambda: not core.playing, what="paused")
 
 
 def test_a_refused_command_does_not_raise(lab):
     core, dash = lab
-    dash._drive_recna.value = True          # no readout yet: a notification, not an exception
-    dash._world_pick.value = "E4"
-    dash._switch.value = True
+    dash.drive.recna.value = True          # no readout yet: a notification, not an exception
+    dash.worlds.pick.value = "E4"
+    dash.worlds.switch.value = True
     wait_for(lambda: core.sim.world.name == "E4", what="world switch")
     dash.frame()
     assert dash._world_version == core.world_version

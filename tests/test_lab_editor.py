@@ -11,7 +11,7 @@ import pytest
 viser = pytest.importorskip("viser")
 
 from app.lab.core import LabCore  # noqa: E402
-from app.lab.editor_panel import ground_point, screen_ray, world_to_screen  # noqa: E402
+from app.lab.camera import ground_point, screen_ray, world_to_screen  # noqa: E402
 from tests.lab_helpers import running_lab, wait_for  # noqa: E402
 from worlds import WorldError, dumps_world, load_world, loads_world  # noqa: E402
 
@@ -23,17 +23,17 @@ def lab(tmp_path):
 
 
 def _new(panel, w=800.0, h=500.0):
-    panel._width.value = w
-    panel._height.value = h
-    panel._new.value = True
+    panel.width.value = w
+    panel.height.value = h
+    panel.new.value = True
     return panel.editor.world
 
 
 def _new_with_rectangle(panel):
     """Enter the editor, start a new 800 x 500 world and draw the rectangle (100, 100)-(200, 200)."""
-    panel._enter.value = True
+    panel.enter_button.value = True
     _new(panel)
-    panel._tool.value = "Rectangle"
+    panel.tools.value = "Rectangle"
     panel.click_at(100, 100)
     panel.click_at(200, 200)
 
@@ -46,28 +46,28 @@ def _refused(panel, n_before):
 def test_enter_pauses_and_hides_the_lab(lab):
     core, dash, panel = lab
     wait_for(lambda: core.total > 50, what="steps")
-    dash._world_pick.value = "E1"
-    panel._enter.value = True
+    dash.worlds.pick.value = "E1"
+    panel.enter_button.value = True
     assert panel.active and not core.playing
     assert panel.editor.world.name == "E1-edited"           # a built-in is never overwritten
-    assert not dash._robot.visible and not any(h.visible for h in dash._layers)
+    assert not dash.robot.visible and not any(h.visible for h in dash.layers)
     t = core.total
     dash.frame()
     assert core.total == t                                  # paused while editing
-    assert panel._leave.visible and not panel._enter.visible and panel._upload is not None
-    panel._discard.value = True                  # leave without using it: the run goes on as it was
+    assert panel.leave_button.visible and not panel.enter_button.visible and panel._upload is not None
+    panel.discard.value = True                  # leave without using it: the run goes on as it was
     wait_for(lambda: core.playing, what="resumed")
-    assert not panel.active and panel._upload is None and dash._robot.visible
+    assert not panel.active and panel._upload is None and dash.robot.visible
     assert core.sim.world.name == "E1"
 
 
 def test_every_tool_adds_what_it_should(lab):
     core, dash, panel = lab
-    panel._enter.value = True
+    panel.enter_button.value = True
     world = _new(panel)
     assert world.bounds == (0.0, 0.0, 800.0, 500.0) and world.entities == ()
     # rectangle by two clicks (snapped to the 5 d.u. grid)
-    panel._tool.value = "Rectangle"
+    panel.tools.value = "Rectangle"
     panel.click_at(101.2, 99.1)
     assert panel.corner == (100.0, 100.0) and len(panel.editor.world.entities) == 0
     panel.click_at(248.7, 201.0)
@@ -78,7 +78,7 @@ def test_every_tool_adds_what_it_should(lab):
     panel.box_select((600, 50), (700, 120))
     assert panel.editor.world.entities[-1].shape().bounds == (600.0, 50.0, 700.0, 120.0)
     # polygon: three clicks, then a click on the first vertex closes it
-    panel._tool.value = "Polygon"
+    panel.tools.value = "Polygon"
     for p in ((100, 300), (200, 300), (150, 420)):
         panel.click_at(*p)
     assert len(panel.draft.vertices) == 3
@@ -88,29 +88,29 @@ def test_every_tool_adds_what_it_should(lab):
     # polygon finished with the button
     for p in ((300, 350), (360, 350), (330, 450)):
         panel.click_at(*p)
-    panel._finish.value = True
+    panel.finish.value = True
     assert len(panel.editor.world.entities) == 4
     # target, radius from the field
-    panel._tool.value = "Target"
-    panel._radius.value = 25
+    panel.tools.value = "Target"
+    panel.radius.value = 25
     panel.click_at(600, 350)
     t = panel.editor.world.entities[-1]
     assert t.kind == "target" and t.radius == 25.0 and t.geometry["coordinates"] == (600.0, 350.0)
     # start, heading from the field (and the field alone re-aims it)
-    panel._tool.value = "Start"
-    panel._heading.value = 90
+    panel.tools.value = "Start"
+    panel.heading.value = 90
     panel.click_at(500, 250)
     assert panel.editor.world.start_pose == (500.0, 250.0, 90.0)
-    panel._heading.value = 45
+    panel.heading.value = 45
     assert panel.editor.world.start_pose == (500.0, 250.0, 45.0)
     dash.frame()
-    assert any(h.name == "/edit/entities/4" for h in panel._world_nodes)
+    assert any(h.name == "/edit/entities/4" for h in panel.drawing.world_nodes)
 
 
 def test_select_move_delete_undo_redo(lab):
     core, dash, panel = lab
     _new_with_rectangle(panel)
-    panel._tool.value = "Select"
+    panel.tools.value = "Select"
     panel.click_at(50, 450)
     assert panel.selection is None
     panel.click_at(150, 150)
@@ -118,8 +118,8 @@ def test_select_move_delete_undo_redo(lab):
     # drag (the end of a drag gives the displacement) and nudge
     assert panel.drag(0, 52, -3)
     assert panel.editor.world.entities[0].shape().bounds == (150.0, 95.0, 250.0, 195.0)
-    panel._step.value = 10
-    panel._nudge.value = "→"
+    panel.step.value = 10
+    panel.nudges.value = "→"
     assert panel.editor.world.entities[0].shape().bounds == (160.0, 95.0, 260.0, 195.0)
     # the start can be picked up and dragged too
     panel.click_at(400, 250)
@@ -127,17 +127,17 @@ def test_select_move_delete_undo_redo(lab):
     panel.drag("start", 20, 0)
     assert panel.editor.world.start_pose[:2] == (420.0, 250.0)
     panel.selection = 0
-    panel._delete.value = True
+    panel.delete.value = True
     assert panel.editor.world.entities == () and panel.selection is None
-    panel._undo.value = True
+    panel.undo.value = True
     assert len(panel.editor.world.entities) == 1
-    panel._undo.value = True
+    panel.undo.value = True
     assert panel.editor.world.start_pose[:2] == (400.0, 250.0)
-    panel._redo.value = True
-    panel._redo.value = True
+    panel.redo.value = True
+    panel.redo.value = True
     assert panel.editor.world.entities == ()
     n = len(panel.notices)
-    panel._redo.value = True                       # nothing to redo: refused, unchanged
+    panel.redo.value = True                       # nothing to redo: refused, unchanged
     assert _refused(panel, n) == ["editor: redo: nothing to redo"]
 
 
@@ -152,23 +152,23 @@ def test_select_move_delete_undo_redo(lab):
 def test_a_refused_shape_is_notified_and_changes_nothing(lab, action, expected):
     core, dash, panel = lab
     _new_with_rectangle(panel)
-    panel._tool.value = "Target"
+    panel.tools.value = "Target"
     panel.click_at(600, 400)
     before, rev, n = panel.editor.world, panel.editor.revision, len(panel.notices)
     if action == "outside":
-        panel._tool.value = "Rectangle"
+        panel.tools.value = "Rectangle"
         panel.click_at(700, 300)
         panel.click_at(900, 350)
     elif action == "self-intersecting":
-        panel._tool.value = "Polygon"
+        panel.tools.value = "Polygon"
         for p in ((300, 300), (400, 400), (400, 300), (300, 400)):
             panel.click_at(*p)
-        panel._finish.value = True
+        panel.finish.value = True
         assert len(panel.draft.vertices) == 4          # the draft is kept to be fixed
     elif action == "target in obstacle":
         panel.click_at(150, 150)
     elif action == "start in obstacle":
-        panel._tool.value = "Start"
+        panel.tools.value = "Start"
         panel.click_at(150, 150)
     elif action == "obstacle over start":
         panel.box_select((380, 230), (420, 270))
@@ -182,9 +182,9 @@ def test_a_refused_shape_is_notified_and_changes_nothing(lab, action, expected):
 
 def test_scene_events_are_turned_into_clicks_and_boxes(lab):
     core, dash, panel = lab
-    panel._enter.value = True
+    panel.enter_button.value = True
     _new(panel)
-    panel._tool.value = "Target"
+    panel.tools.value = "Target"
     # a synthetic viser click: a ray from above, slightly tilted
     panel._on_scene_click(SimpleNamespace(ray_origin=(300.0, 200.0, 1000.0), ray_direction=(0.1, 0.05, -1.0),
                                           client=None))
@@ -199,25 +199,25 @@ def test_scene_events_are_turned_into_clicks_and_boxes(lab):
 
 def test_leaving_switches_the_lab_to_the_edited_world_and_resumes(lab):
     core, dash, panel = lab
-    panel._enter.value = True
+    panel.enter_button.value = True
     _new(panel)
-    panel._name.value = ""                       # while typing: ignored, not refused
+    panel.name.value = ""                       # while typing: ignored, not refused
     assert panel.editor.world.name == "E1-edited" and not _refused(panel, 0)
-    panel._name.value = "my arena"
-    panel._tool.value = "Rectangle"
+    panel.name.value = "my arena"
+    panel.tools.value = "Rectangle"
     panel.click_at(100, 100)
     panel.click_at(200, 200)
-    panel._tool.value = "Target"
+    panel.tools.value = "Target"
     panel.click_at(600, 350)
     edited = panel.editor.world
-    panel._leave.value = True
+    panel.leave_button.value = True
     assert not panel.active
     wait_for(lambda: core.sim.world == edited, what="the lab in the edited world")
-    key = dash._world_pick.value
+    key = dash.worlds.pick.value
     assert key == "my-arena" and core.worlds[key] == edited
     t0 = core.total
     wait_for(lambda: core.total > t0 + 100, what="the run resumed")
-    assert core.playing and dash._robot.visible and panel._world_nodes == []
+    assert core.playing and dash.robot.visible and panel.drawing.world_nodes == []
     # it is kept in the lab folder, and a new lab lists it
     assert loads_world((core.store.folder("worlds") / "my-arena.json").read_bytes()) == edited
     again = LabCore("E1", data=core.store.root)
@@ -228,36 +228,36 @@ def test_leaving_unchanged_keeps_the_run(lab):
     core, dash, panel = lab
     wait_for(lambda: core.total > 50, what="steps")
     version = core.world_version
-    panel._enter.value = True
-    panel._leave.value = True
+    panel.enter_button.value = True
+    panel.leave_button.value = True
     wait_for(lambda: core.playing, what="resumed")
     assert core.world_version == version and "E1-edited" not in core.worlds
 
 
 def test_save_stores_atomically_and_reloads_identical(lab, tmp_path, monkeypatch):
     core, dash, panel = lab
-    panel._enter.value = True
+    panel.enter_button.value = True
     _new(panel, 900, 600)
-    panel._name.value = "saved one"
+    panel.name.value = "saved one"
     panel.box_select((100, 100), (300, 200))
-    panel._tool.value = "Polygon"
+    panel.tools.value = "Polygon"
     for p in ((500, 100), (650, 120), (600, 260)):
         panel.click_at(*p)
-    panel._finish.value = True
-    panel._tool.value = "Target"
+    panel.finish.value = True
+    panel.tools.value = "Target"
     panel.click_at(700, 450)
     writes = []
     import worlds.fileio as fileio
 
     real = fileio.os.replace
     monkeypatch.setattr(fileio.os, "replace", lambda a, b: (writes.append((a, b)), real(a, b)))
-    panel._save.value = True
+    panel.save_button.value = True
     path = core.store.folder("worlds") / "saved-one.json"
     assert writes and str(writes[-1][1]) == str(path) and ".tmp" in str(writes[-1][0])   # temp file, then rename
     world = panel.editor.world
     assert loads_world(path.read_bytes()) == world and load_world(path) == world
     assert path.read_text() == dumps_world(world)
-    assert core.worlds["saved-one"] == world and "saved-one" in panel._open_pick.options
+    assert core.worlds["saved-one"] == world and "saved-one" in panel.open_pick.options
     assert core.sim.world.name == "E1"                 # saving does not switch the lab
     assert any(t == "World saved" for t, _, _ in panel.notices)
     # `recna check-world` accepts it, and `recna eval` runs in it
@@ -269,11 +269,11 @@ def test_save_stores_atomically_and_reloads_identical(lab, tmp_path, monkeypatch
 
 def test_open_from_the_list_and_from_a_file(lab, tmp_path):
     core, dash, panel = lab
-    panel._enter.value = True
-    panel._open_pick.value = "E3"
-    panel._open.value = True
+    panel.enter_button.value = True
+    panel.open_pick.value = "E3"
+    panel.open.value = True
     assert panel.editor.world == core.worlds["E3"]
-    panel._undo.value = True                               # opening is undoable
+    panel.undo.value = True                               # opening is undoable
     assert panel.editor.world.name == "E1-edited"
     with pytest.raises(WorldError, match="broken.json"):
         panel.open_bytes(b'{"schema": "recna-world"', "broken.json")

@@ -14,6 +14,8 @@ import traceback
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from app.errors import one_line
+
 RUNNING, DONE, FAILED, CANCELLED = "running", "done", "failed", "cancelled"
 
 
@@ -31,6 +33,7 @@ class Job:
     progress: float = 0.0
     status: str = RUNNING
     message: str = ""
+    stage: str = ""             # a job of several stages says which one runs (app.lab.pipeline)
     result: Any = None
     started: float = field(default_factory=time.monotonic)
     finished: float | None = None
@@ -108,7 +111,7 @@ class JobRunner:
             job.message = "cancelled"
         except Exception as exc:  # a job's failure is reported, never raised into the lab
             job.status = FAILED
-            job.message = " ".join(f"{type(exc).__name__}: {exc}".split())
+            job.message = one_line(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {one_line(exc)}"
             job.traceback = traceback.format_exc()  # type: ignore[attr-defined]
         finally:
             job.finished = time.monotonic()

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from app.errors import one_line
 from worlds import limits
 from worlds.bounded import loads_json, read_regular
 from worlds.fileio import atomic_write_bytes
@@ -94,7 +95,7 @@ class LabStore:
             try:
                 out.append(self.recording_info(path))
             except Exception as exc:
-                self.problems.append(f"{path}: {' '.join(str(exc).split())}")
+                self.problems.append(f"{path}: {one_line(exc)}")
         return out
 
     # ---------------------------------------------------------------- models
@@ -116,7 +117,7 @@ class LabStore:
             try:
                 esn = ESN.load(path)
             except Exception as exc:
-                self.problems.append(f"{path}: {' '.join(str(exc).split())}")
+                self.problems.append(f"{path}: {one_line(exc)}")
                 continue
             notes: dict[str, Any] = {}
             side = path.with_suffix(".json")
@@ -142,7 +143,7 @@ class LabStore:
             try:
                 out.append((path.stem, load_world(path)))
             except Exception as exc:
-                self.problems.append(f"{path}: {' '.join(str(exc).split())}")
+                self.problems.append(f"{path}: {one_line(exc)}")
         return out
 
     # ---------------------------------------------------------------- teachers

@@ -1,0 +1,109 @@
+"""The lab core's commands that start background work, and its teacher files.
+
+Recording and fitting run as :class:`app.lab.jobs.JobRunner` jobs whose bodies are in
+:mod:`app.lab.work`; the whole pipeline is :mod:`app.lab.pipeline`. Everything is checked
+before a job starts (a LabError names the problem), so a job fails only for reasons found
+while it runs. A mixin of :class:`app.lab.core.LabCore`: it uses the core's catalogue, store,
+jobs, generators and simulation-thread commands.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+from app.experiments.plan import FULL
+from app.lab import pipeline, work
+from app.lab.catalogue import LabError
+from app.lab.jobs import Job
+from app.lab.work import FitSpec
+
+
+class BackgroundWork:
+    # ================================================================ teacher files
+    def save_teacher(self, name: str) -> Path:
+        if self.store is None:
+            raise LabError("this lab has no data folder to save into")
+        from teacher import save_teacher
+
+        frozen, world, steps = self.call(lambda: (self._frozen_teacher(), self.teacher_world,
+                                                  self.steps_learned)).result(10)
+        path = self.store.teacher_path(name)
+        save_teacher(frozen, path, seed=self.seed, world_name=world, steps_learned=steps)
+        self.catalogue.touch()
+        return path
+
+    def load_teacher(self, name: str) -> Future:
+        if self.store is None:
+            raise LabError("this lab has no data folder")
+        from teacher import load_teacher
+
+        path = self.store.teacher_path(name)
+        if not path.exists():
+            raise LabError(f"no saved teacher called {name!r}")
+        loaded = load_teacher(path, rng=self._rng())
+        def do():
+            loaded.learning = False
+            self._end_learning()
+            self.teacher = loaded
+            self.teacher_world = str(loaded.meta.get("world") or self.teacher_world)
+            self.curve.clear()
+            self._set_driver(self._driver_name)        # a new teacher drives, or shadows the driver
+        return self.call(do)
+
+    # ================================================================ jobs
+    def record(self, steps: int, *, name: str | None = None, driver: str | None = None,
+               label_samples: int = FULL.label_samples) -> Job:
+        """Record ``steps`` steps of the frozen teacher in the current world (a background job).
+
+        With ``driver``, the name of a fitted model, that model drives and the teacher labels every
+        step with what it would command (data aggregation, ``app.demo.record_demo``). With
+        ``label_samples`` K > 0 (by default as ``recna reproduce``) each step is also labelled with
+        the teacher's mean command over K fresh sensings (noise-averaged labels, fitted with
+        ``FitSpec(labels="mean")``, the default).
+        """
+        steps, label_samples = int(steps), int(label_samples)
+        if steps < 2:
+            raise LabError(f"a recording needs at least 2 steps, got {steps}")
+        if self.store is None:
+            raise LabError("this lab has no data folder to record into")
+        if driver is not None and driver not in self.catalogue.models():
+            raise LabError(f"no fitted model called {driver!r} to drive the recording")
+        if label_samples < 0:
+            raise LabError(f"noise-averaged labels need 0 or more sensings a step, got {label_samples}")
+        rng, label_rng = self._rng(), self._rng() if label_samples else None
+        stem = f"{self.live.sim.world.name}-{steps}" + ("-aggregated" if driver else "")   # the driver is in its meta
+        reserved = self.catalogue.reserve("recordings", name or f"{stem}-{self.store.stamp()}")
+        take = lambda: self.call(lambda: (self._frozen_teacher(), self.live.sim)).result(10)  # noqa: E731
+        order = work.RecordOrder(take=take, steps=steps, name=reserved, rng=rng,
+                                 label_samples=label_samples, label_rng=label_rng, seed=self.seed,
+                                 driver_path=self.store.model_path(driver) if driver else None, driver_name=driver)
+        label = f"record {steps} steps" + (f" driven by {driver}" if driver else "")
+        return self.jobs.submit("record", label, lambda job: work.record(job, self.catalogue, order))
+
+    def fit(self, recording: str | Sequence[str], spec: FitSpec | None = None, *,
+            name: str | None = None) -> Job:
+        """Fit a reservoir readout on one recording or several (each its own sequence with its own
+        washout); a background job, the model is listed when done."""
+        spec = spec or FitSpec()
+        names = [recording] if isinstance(recording, str) else list(dict.fromkeys(recording))
+        if not names:
+            raise LabError("no recording to fit on")
+        recs = [self.catalogue.get("recordings", r, "recording") for r in names]
+        if self.store is None:
+            raise LabError("this lab has no data folder")
+        spec.check(recs)
+        return self.jobs.submit("fit", f"fit {spec.preset} on {' + '.join(names)}",
+                                lambda job: work.fit(job, self.catalogue, recs, spec, name))
+
+    def run_pipeline(self, *, learn_steps: int, record_steps: int, spec: FitSpec | None = None) -> Job:
+        """Learn, record, fit and drive, one after another, as one background job
+        (:func:`app.lab.pipeline.run`); the view keeps running."""
+        return pipeline.start(self, learn_steps=learn_steps, record_steps=record_steps, spec=spec or FitSpec())
+
+    def _job_finished(self, job: Job) -> None:
+        if job.status == "done":
+            self.notify(f"{job.label}: done", job.message)
+        elif job.status == "failed":
+            self.notify(f"{job.label}: failed", job.message, level="error")
+        self.catalogue.touch()

@@ -1,0 +1,38 @@
+"""The "Drive with" panel: INASY, a fitted RECNA readout or the reflexes drive, at any moment."""
+
+from __future__ import annotations
+
+from app.lab.core import INASY, REFLEX
+from app.lab.host import Host, Panel, set_options
+from app.lab.snapshot import Snapshot
+
+NO_MODEL = "(no fitted readouts yet)"
+
+
+class DrivePanel(Panel):
+    def __init__(self, host: Host):
+        super().__init__(host)
+        gui, guard = host.gui, host.guard
+        with gui.add_folder("Drive with"):
+            self.inasy = gui.add_button("Drive with: INASY")
+            self.inasy.on_click(guard(lambda e: self.lab.drive_with(INASY)))
+            self.readout = gui.add_dropdown("Readout", [NO_MODEL])
+            self.recna = gui.add_button("Drive with: RECNA")
+            self.recna.on_click(guard(self._drive_with_recna))
+            self.drift = gui.add_number("RECNA drift (deg)", initial_value=self.lab.recna_drift_deg,
+                                        min=0.0, max=15.0, step=0.5,
+                                        hint="a random wander added to RECNA's turn (0: none); "
+                                             "without it RECNA can settle into loops")
+            self.drift.on_update(guard(lambda e: self.lab.set_recna_drift(float(self.drift.value))))
+            self.reflex = gui.add_button("Drive with: reflex-only")
+            self.reflex.on_click(guard(lambda e: self.lab.drive_with(REFLEX)))
+
+    def _drive_with_recna(self, event) -> None:
+        name = self.readout.value
+        if name == NO_MODEL or name not in self.lab.models:
+            raise ValueError("no fitted readout yet: record a demonstration and press Fit first")
+        self.lab.drive_with(name)
+
+    def catalogue_changed(self, snap: Snapshot) -> None:
+        names = list(self.lab.models) or [NO_MODEL]
+        set_options(self.readout, names, names[-1])

@@ -1,0 +1,63 @@
+"""The "Demonstrations" panel: record the frozen teacher (or a fitted model driving while the
+teacher labels), the list of recordings, download one."""
+
+from __future__ import annotations
+
+import viser
+
+from app.experiments.plan import FULL
+from app.lab.host import Host, Panel, last_job, set_content, set_options, show_job
+from app.lab.snapshot import Snapshot
+
+NO_RECORDING = "(no recordings yet)"
+TEACHER_DRIVES = "INASY (the teacher)"
+
+
+class RecordPanel(Panel):
+    def __init__(self, host: Host):
+        super().__init__(host)
+        gui, guard = host.gui, host.guard
+        with gui.add_folder("Demonstrations", expand_by_default=False):
+            self.steps = gui.add_number("Steps to record", initial_value=FULL.demo_steps, min=10, max=1_000_000,
+                                        step=10)
+            self.driver = gui.add_dropdown("Driven by", [TEACHER_DRIVES],
+                                           hint="a fitted model drives and the teacher labels each step "
+                                                "(data aggregation); then fit on both recordings")
+            self.label_samples = gui.add_number(
+                "Noise-averaged labels", initial_value=FULL.label_samples, min=0, max=256, step=1,
+                hint="0: off; K > 0 also labels each step with the teacher's mean command over K fresh "
+                     "sensings of the same pose (recna record --label-samples)")
+            self.record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD)
+            self.record.on_click(guard(self._record))
+            self.progress = gui.add_progress_bar(0.0, animated=False)
+            self.table = gui.add_markdown("")
+            self.pick = gui.add_dropdown("Recording", [NO_RECORDING])
+            self.download = gui.add_button("Download .npz", icon=viser.Icon.DOWNLOAD)
+            self.download.on_click(guard(self._download))
+
+    def _record(self, event) -> None:
+        driver = self.driver.value
+        self.lab.record(int(self.steps.value), driver=None if driver == TEACHER_DRIVES else driver,
+                        label_samples=int(self.label_samples.value))
+
+    def _download(self, event) -> None:
+        rec = self.lab.recordings.get(self.pick.value)
+        if rec is None:
+            raise ValueError("no recording to download")
+        client = getattr(event, "client", None)
+        if client is None:
+            raise ValueError("downloads go to the browser that asked")
+        client.send_file_download(f"{rec.name}.npz", rec.path.read_bytes())
+
+    def refresh(self, snap: Snapshot) -> None:
+        show_job(self.progress, last_job(self.lab, "record"))
+
+    def catalogue_changed(self, snap: Snapshot) -> None:
+        recs = list(self.lab.recordings.values())
+        names = [r.name for r in recs] or [NO_RECORDING]
+        set_options(self.pick, names, names[-1])
+        set_options(self.driver, [TEACHER_DRIVES] + list(self.lab.models), TEACHER_DRIVES)
+        rows = ["| recording | world | steps | averaged labels | MB |", "|---|---|---:|---:|---:|"]
+        rows += [f"| {r.name} | {r.world} | {r.steps:,} | {r.meta.get('label_samples') or '-'} | "
+                 f"{r.size / 1e6:.2f} |" for r in recs]
+        set_content(self.table, "\n".join(rows) if recs else "_no recordings yet_")

@@ -1,0 +1,98 @@
+"""What readers of the lab get: copies, never the live objects.
+
+:class:`Snapshot` is what the view draws each frame (taken between two steps under the core's
+lock), :class:`PlaceView` a copy of the place field, :class:`Notices` the lab's messages to
+whoever watches (the dashboard forwards them to every tab).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from worlds import World
+
+NOTICES_KEPT = 50
+
+
+@dataclass
+class Snapshot:
+    """A copy of what the view shows, taken between steps."""
+
+    world: World
+    world_version: int
+    t: int                      # steps since the robot was last reset
+    total: int                  # steps since the lab started (indexes the trail)
+    pose: tuple[float, float, float]
+    ray_angles: np.ndarray      # radians, relative to the heading
+    ray_length: np.ndarray      # d.u. from the body's surface to what the ray hits (true, no noise; <= range)
+    ray_reading: np.ndarray     # d.u. the sensor measured (noise included, clipped to 0..range)
+    ray_colour: np.ndarray      # -1 blue, 0 nothing, +1 yellow
+    present: tuple[bool, ...]
+    driver: str
+    learning: bool
+    learn_span: tuple[int, int] | None   # the last 'learn N steps': (steps learned at its start, at its end)
+    playing: bool
+    speed: float
+    steps_per_second: float
+    collisions: int
+    captures: int
+    trail_start: int            # global step index of trail[0]
+    trail: np.ndarray           # (n, 2) robot positions
+    trail_epoch: int            # bumps when the trail is cleared
+    marks_version: int
+    collision_marks: np.ndarray  # (k, 2)
+    capture_marks: np.ndarray    # (k, 2)
+    plot_t: np.ndarray
+    plot_turn: np.ndarray
+    plot_shadow: np.ndarray     # the turn INASY would command (NaN when INASY drives)
+    plot_units: np.ndarray      # (N_UNITS, P) (zeros when no reservoir drives)
+    plot_appear: np.ndarray     # 1 for a few steps after a target appears
+    curve: np.ndarray           # (m, 3): thousands of steps learned, collisions, captures per WINDOW
+    steps_learned: int
+    drivers: tuple[str, ...]
+    units: np.ndarray | None    # the reservoir units plotted (None when no reservoir drives)
+    catalogue_version: int
+
+
+@dataclass
+class PlaceView:
+    """A copy of the place field: ``mean[i, j]`` over the cell centred at (xs[j], ys[i]); NaN unvisited."""
+
+    source: int | str           # a reservoir unit's index or "turn"
+    mean: np.ndarray
+    xs: np.ndarray
+    ys: np.ndarray
+    cell: float
+    samples: int
+    driver: str
+    gathering: bool             # False: the source needs a reservoir and none drives
+
+
+@dataclass
+class Notice:
+    seq: int
+    title: str
+    body: str
+    level: str = "info"        # info | error
+
+
+class Notices:
+    """The lab's last ``NOTICES_KEPT`` messages, numbered; safe from any thread."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._items: list[Notice] = []
+        self._seq = 0
+
+    def add(self, title: str, body: str = "", level: str = "info") -> None:
+        with self._lock:
+            self._seq += 1
+            self._items.append(Notice(self._seq, title, body, level))
+            del self._items[:-NOTICES_KEPT]
+
+    def since(self, seq: int) -> list[Notice]:
+        with self._lock:
+            return [n for n in self._items if n.seq > seq]

@@ -1,0 +1,155 @@
+"""The lab's long work, run as background jobs: recording a demonstration and fitting a readout.
+
+Each function is a job's body: it gets everything it needs as arguments (a frozen copy of the
+teacher, the simulator, generators, the catalogue), writes its file atomically under a name
+the catalogue reserved for it, and lists the result with one :meth:`Catalogue.add`. A job that
+fails or is cancelled releases its name and lists nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from app.demo import check_labels
+from app.errors import check_option
+from app.experiments.plan import FULL
+from app.lab.catalogue import Catalogue, LabError, ModelEntry
+from app.lab.jobs import Job
+from app.lab.store import Recording
+
+INPUT_DIM = 34
+PRESETS = ("RECNA1", "RECNA2", "RECNA3")
+
+
+@dataclass(frozen=True)
+class FitSpec:
+    """What to fit: a Table 2 preset or a custom reservoir, and the ridge readout's settings.
+
+    The defaults are those ``recna reproduce`` fits with (``app.experiments.plan.FULL``): input
+    scaling, noise-averaged labels and the extended full-limit labels.
+    """
+
+    preset: str = "RECNA1"            # RECNA1, RECNA2, RECNA3 or "custom"
+    size: int = 400
+    pools: tuple[tuple[float, float], ...] = ((1.0, 1.0),)
+    spectral_radius: float = 0.9
+    input_scaling: float = FULL.input_scaling   # x the paper's +-0.2 input weights, as recna reproduce fits
+    ridge: float = FULL.ridge                  # per sample, as recna reproduce fits
+    washout: int = 100
+    seed: int = 0
+    extend_saturated: float = FULL.extend_saturated   # 0: off; else hard-turn labels are fitted as +-this
+    extend_from: float = FULL.extend_from             # the smallest turn fitted as +-extend_saturated
+    labels: str = "mean" if FULL.label_samples else "commanded"   # "mean": noise-averaged labels (app.demo)
+
+    def build(self):
+        from reservoir import ESN
+
+        scaling = float(self.input_scaling)
+        if self.preset.upper() in PRESETS:
+            return ESN.preset(self.preset.upper(), input_dim=INPUT_DIM, seed=int(self.seed), input_scaling=scaling)
+        return ESN(input_dim=INPUT_DIM, size=int(self.size), pools=self.pools,
+                   spectral_radius=float(self.spectral_radius), input_scaling=scaling, seed=int(self.seed))
+
+    def check(self, recordings: Sequence[Recording]) -> None:
+        """Refuse (LabError) a spec these recordings cannot be fitted with, before any work starts."""
+        if self.preset.upper() not in PRESETS and self.preset != "custom":
+            raise LabError(f"unknown model {self.preset!r}: choose RECNA1, RECNA2, RECNA3 or custom")
+        if self.extend_saturated:
+            from app.recna import check_extend_from, check_extended_target
+
+            check_option("hard turns fitted as", check_extended_target, float(self.extend_saturated),
+                         note=" (0: off)", error=LabError)
+            check_option("hard turns from", check_extend_from, float(self.extend_from), error=LabError)
+        check_option("fit to", check_labels, self.labels, error=LabError)
+        unlabelled = [r.name for r in recordings if self.labels == "mean" and not r.meta.get("label_samples")]
+        if unlabelled:
+            raise LabError(f"{', '.join(unlabelled)}: recorded without noise-averaged labels "
+                           f"(fit to the commanded turns, or record with 'Noise-averaged labels' above 0)")
+
+
+@dataclass(frozen=True)
+class RecordOrder:
+    """A recording to make: ``steps`` steps of a frozen copy of the teacher.
+
+    ``take()`` returns (frozen teacher, simulator) as they are when the job starts (it runs a
+    command on the simulation thread).
+    """
+
+    take: Any
+    steps: int
+    name: str                         # reserved in the catalogue
+    rng: np.random.Generator
+    label_samples: int
+    label_rng: np.random.Generator | None
+    driver_path: Any = None           # a fitted model's file: that model drives, the teacher labels
+    driver_name: str | None = None
+    seed: int = 0
+
+
+def record(job: Job, catalogue: Catalogue, order: RecordOrder) -> Recording:
+    """Record the demonstration (app.demo, rewritten every chunk) and list it."""
+    from app.demo import record_demo
+
+    store = catalogue.store
+    try:
+        driving = None
+        if order.driver_path is not None:
+            from app.recna import RecnaController
+            from reservoir import ESN
+
+            # its own copy: the model may be driving the live robot at the same time
+            driving = RecnaController(ESN.load(order.driver_path), name=order.driver_name)
+        frozen, sim = order.take()
+        path = store.folder("recordings") / f"{order.name}.npz"
+        steps = order.steps
+        record_demo(sim, frozen, steps, order.rng, path,
+                    meta_extra={"seed": order.seed, "source": "recna lab"}, driver=driving,
+                    label_samples=order.label_samples, label_rng=order.label_rng,
+                    progress=lambda done: job.set_progress(done / steps), should_stop=job.should_stop)
+        job.check()
+        rec = store.recording_info(path)
+    except BaseException:
+        catalogue.release("recordings", order.name)
+        raise
+    catalogue.add("recordings", rec.name, rec)
+    job.message = f"{rec.name}: {rec.steps} steps, {rec.size / 1e6:.1f} MB"
+    return rec
+
+
+def fit(job: Job, catalogue: Catalogue, recordings: Sequence[Recording], spec: FitSpec,
+        wanted: str | None) -> ModelEntry:
+    """Fit a readout on the recordings (each its own sequence with its own washout) and list it."""
+    from app.demo import load_demo
+    from app.recna import training_targets
+
+    esn = spec.build()
+    job.check()
+    demos = [load_demo(rec.path) for rec in recordings]
+    washout = min(int(spec.washout), max(0, min(d.steps for d in demos) - 2))
+    extend_to = spec.extend_saturated or None          # 0: off
+    esn.fit([(np.asarray(d.inputs, dtype=np.float32),
+              np.asarray(training_targets(d, labels=spec.labels, extend_to=extend_to,
+                                          extend_from=float(spec.extend_from)), dtype=np.float64))
+             for d in demos],
+            washout=washout, ridge=float(spec.ridge), progress=job.set_progress)
+    job.check()
+    label = spec.preset if spec.preset != "custom" else f"N{esn.size}"
+    more = f"-x{len(recordings)}" if len(recordings) > 1 else ""        # fitted on this many recordings
+    name = catalogue.reserve("models", wanted or f"{label}-{recordings[0].name}{more}")
+    try:
+        notes = {"recording": " + ".join(r.name for r in recordings), "recordings": [r.name for r in recordings],
+                 "world": recordings[0].world, "preset": spec.preset,
+                 "ridge": spec.ridge, "washout": washout, "seed": spec.seed,
+                 "extend_saturated": spec.extend_saturated, "extend_from": spec.extend_from,
+                 "labels": spec.labels, "training_nmse": esn.training_nmse}
+        catalogue.store.save_model(esn, name, notes)
+    except BaseException:
+        catalogue.release("models", name)
+        raise
+    entry = ModelEntry.of(name, esn, notes)
+    catalogue.add("models", name, entry)          # one assignment: now listed
+    job.message = f"{name}: training NMSE {esn.training_nmse:.4f}"
+    return entry

@@ -209,7 +209,7 @@ def reservoir_trial(root: int, size: int, kind: str, demos: dict[str, str], teac
         merged = RidgeAccumulator.merged(statistics)
         esn.fit_statistics(merged.select([0]), ridge=plan_.ridge)
         decoder = merged.select(list(range(1, k_all + 1))).solve(plan_.ridge)
-        switches = measure_switches(esn, names, decoder, root=root, plan=plan_)
+        switches = measure_switches(esn, names, decoder, root=root, plan=plan_, role_seed=role_seed)
     return {"seed": root, "size": size, "kind": kind, "rows": rows, "switches": switches,
             "harvest_seconds": harvest_seconds, "seconds": time.perf_counter() - started}
 

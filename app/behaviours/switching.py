@@ -50,10 +50,9 @@ class _Switch:
             self.controller.set_behaviour(self.to)
 
 
-def measure_switches(esn, names: list[str], decoder, *, root: int, plan) -> list[dict]:
-    """Every ordered pair of ``names`` switched once with the fitted ``esn`` (module docstring)."""
-    from app.behaviours.study import role_seed
-
+def measure_switches(esn, names: list[str], decoder, *, root: int, plan, role_seed) -> list[dict]:
+    """Every ordered pair of ``names`` switched once with the fitted ``esn`` (module docstring);
+    ``role_seed(root, "switch", a, b)`` seeds the switch from a to b (the study's own roles)."""
     rows = []
     steps = plan.switch_before + plan.switch_after
     for a in names:

@@ -40,6 +40,28 @@ class MeanCommand:
         return self.teacher.mean_turn((self.sim.sense(state, self.rng) for _ in range(self.samples)), events)
 
 
+class AveragingTeacher:
+    """The driving teacher, asked before each command for its mean command (``last_mean``).
+
+    ``at`` is the state where the coming observation was sensed; the loop sets it after each step.
+    """
+
+    def __init__(self, teacher, mean: MeanCommand, sim: Simulator):
+        self.teacher, self.mean, self.sim = teacher, mean, sim
+        self.name = getattr(teacher, "name", type(teacher).__name__)
+        self.learning = False
+        self.at = sim.initial_state()
+        self.last_mean = 0.0
+
+    def reset(self) -> None:
+        self.teacher.reset()
+        self.at = self.sim.initial_state()
+
+    def act(self, observation, events) -> float:
+        self.last_mean = self.mean.at(self.at, events)
+        return self.teacher.act(observation, events)
+
+
 class TeacherShadow:
     """A watcher that asks a frozen teacher what it would command on the driver's inputs.
 

@@ -46,8 +46,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from app.episode import run_episode
-from sim import NO_EVENTS, Controller, Simulator
+from app.chunked import run_chunked
+from sim import Controller, Simulator
 from teacher.npzfile import read_npz, write_npz
 from worlds import World, dumps_world
 from worlds.errors import BadFileError
@@ -172,31 +172,17 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
     capture = np.zeros(steps, dtype=bool)
     means = np.empty(steps, dtype=np.float32) if label_samples else None
 
-    label = averaging = None
-    if driver is not None:
-        label = TeacherShadow(teacher, steps, mean=mean)     # the teacher labels another driver
-    elif mean is not None:
-        averaging = _AveragingTeacher(teacher, mean, sim)     # the mean is taken before it acts
+    shadow = TeacherShadow(teacher, steps, mean=mean) if driver is not None else None  # the teacher labels
 
-    def watch(t, state, observation, turn, events, new_state):
-        inputs[t, :n] = observation.distance
-        inputs[t, n:] = observation.colour
-        if label is None:
-            turns[t] = turn
-        else:
-            label(t, state, observation, turn, events, new_state)
-            turns[t] = label.turns[t]
-        if label is not None and means is not None:
-            means[t] = label.means[t]
-        elif averaging is not None:
-            means[t] = averaging.last_mean
-            averaging.at = new_state
-        poses[t, 0] = state.x
-        poses[t, 1] = state.y
-        poses[t, 2] = state.heading
-        if events is not NO_EVENTS:
-            collision[t] = events.collision
-            capture[t] = bool(events.captures)
+    def watch(c) -> None:
+        rows = slice(c.start, c.start + len(c))
+        inputs[rows] = c.inputs
+        turns[rows] = c.turn if shadow is None else c.shadow_turn
+        if means is not None:
+            means[rows] = c.mean_turn
+        poses[rows] = c.pose_before
+        collision[rows] = c.collision
+        capture[rows] = c.captures > 0
 
     meta = {"format": DEMO_FORMAT, "format_version": DEMO_VERSION, "world": sim.world.name,
             "world_sha256": world_sha256(sim.world), "seed": None,
@@ -222,8 +208,9 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
         if progress is not None:
             progress(done)
 
-    result = run_episode(sim, driver or averaging or teacher, steps, rng, watchers=(watch,),
-                         progress=on_progress, progress_every=math.gcd(chunk, 1000), should_stop=should_stop)
+    result = run_chunked(sim, driver or teacher, steps, rng, shadow=shadow, mean=None if shadow else mean,
+                         chunk_watchers=(watch,), progress=on_progress, progress_every=math.gcd(chunk, 1000),
+                         should_stop=should_stop)
     write(result.steps, True)
     if progress is not None and result.steps % math.gcd(chunk, 1000):
         progress(result.steps)
@@ -234,28 +221,6 @@ def label_generator(seed: int) -> np.random.Generator:
     """The generator of the resensings behind noise-averaged labels in a run of ``seed``: its
     seed's fourth child (``run_generators`` are the first two, a driver's the third)."""
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
-
-
-class _AveragingTeacher:
-    """The driving teacher, asked before each command for its mean command (``last_mean``).
-
-    ``at`` is the state where the coming observation was sensed; the recorder sets it.
-    """
-
-    def __init__(self, teacher, mean, sim: Simulator):
-        self.teacher, self.mean, self.sim = teacher, mean, sim
-        self.name = getattr(teacher, "name", type(teacher).__name__)
-        self.learning = False
-        self.at = sim.initial_state()
-        self.last_mean = 0.0
-
-    def reset(self) -> None:
-        self.teacher.reset()
-        self.at = self.sim.initial_state()
-
-    def act(self, observation, events) -> float:
-        self.last_mean = self.mean.at(self.at, events)
-        return self.teacher.act(observation, events)
 
 
 def load_demo(path: str | os.PathLike) -> Demo:

@@ -7,8 +7,9 @@ from typing import Callable
 
 import numpy as np
 
-from app.episode import RunResult, run_episode
-from sim import NO_EVENTS, Simulator
+from app.chunked import run_chunked
+from app.episode import RunResult
+from sim import Simulator
 from teacher import Inasy
 
 
@@ -58,14 +59,14 @@ def learn(sim: Simulator, inasy: Inasy, steps: int, rng: np.random.Generator, *,
     n_win = -(-steps // window)
     captures = np.zeros(n_win, dtype=np.int64)
 
-    def count_captures(t, state, observation, turn, events, new_state):
-        if events is not NO_EVENTS and events.captures:
-            captures[t // window] += len(events.captures)
+    def count_captures(c) -> None:
+        at = np.flatnonzero(c.captures)
+        np.add.at(captures, (c.start + at) // window, c.captures[at])
 
     was = inasy.learning
     inasy.learning = True
     try:
-        result = run_episode(sim, inasy, steps, rng, watchers=(count_captures,), progress=progress,
+        result = run_chunked(sim, inasy, steps, rng, chunk_watchers=(count_captures,), progress=progress,
                              should_stop=should_stop)
     finally:
         inasy.learning = was

@@ -14,7 +14,10 @@ while :meth:`ESN.fit` harvests training states; :meth:`ESN.predict`, :meth:`ESN.
 :meth:`ESN.step` are noise-free.
 
 For speed the "paper" form is computed as ``tanh(M x + (a*W_in) u + a*b)`` with
-``M = diag(1 - a) + diag(a) W`` precomputed in the simulation dtype.
+``M = diag(1 - a) + diag(a) W`` precomputed in the simulation dtype. In float32 the closed-loop
+:meth:`ESN.step` is the compiled :func:`reservoir.kernels.esn_tick` that the compiled episode loop
+also runs (fixed summation order, its own float32 tanh); the batch paths (:meth:`ESN.fit`,
+:meth:`ESN.run`, :meth:`ESN.predict`) use numpy's BLAS, equal to it within float32 rounding.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import numpy as np
 
 from reservoir.config import ESNConfig
 from reservoir.init import Weights, component_sequences, make_weights, network_seed_sequence
+from reservoir.kernels import esn_advance, esn_tick
 from reservoir.io import FORMAT_TAG, FORMAT_VERSION, ReservoirFileError, read_model, write_model
 from reservoir.ridge import RidgeAccumulator
 
@@ -118,14 +122,17 @@ class ESN:
         self._one_minus_leak = (1.0 - self.leak).astype(dtype)
         # Closed loop: z = [x; u; 1] so one mat-vec gives the whole tanh argument.
         self._step_matrix = np.ascontiguousarray(np.hstack([recurrent, input_matrix, bias[:, None]]), dtype=dtype)
+        self._step_matrix_t = np.ascontiguousarray(self._step_matrix.T)  # what esn_tick reads
+        self._compiled_step = dtype == np.float32
         self._z = np.zeros(n + d + 1, dtype=dtype)
         self._z[-1] = 1.0
         self._x = self._z[:n]
         self._u = self._z[n:n + d]
         self._pre = np.zeros(n, dtype=dtype)
         self._paper_form = config.form == "paper"
-        # (readout matrix over z, output buffer, the matrix's single row if the output is scalar)
-        self._readout: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
+        # (readout matrix over z, output buffer, the matrix's single row if the output is scalar,
+        #  and for esn_tick that row's W_out part and b_out)
+        self._readout: tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray, Any] | None = None
 
     # ------------------------------------------------------------------ properties
     @property
@@ -187,7 +194,11 @@ class ESN:
         readout = self._readout  # read once: fit() in another thread swaps the whole tuple
         if readout is None:
             raise RuntimeError("step() needs a trained readout: call fit() or load a model first")
-        readout_matrix, y, scalar_row = readout
+        readout_matrix, y, scalar_row, w_out, b_out = readout
+        if scalar_row is not None and self._compiled_step:
+            self._set_input(u)
+            return float(esn_tick(self._step_matrix_t, self._z, self._pre, self._paper_form, self._leak,
+                                  self._one_minus_leak, w_out, b_out))
         self.advance(u)
         if scalar_row is not None:
             return float(scalar_row.dot(self._z))  # [W_out | 0 | b_out] · [x; u; 1]
@@ -198,14 +209,15 @@ class ESN:
         """Advance the closed-loop state by one input u (shape (D,)), eq. (3); no readout needed.
 
         Returns the network's own state buffer x (shape (N,), simulation dtype): read it before
-        the next call, never write to it (``state`` gives a copy).
+        the next call, never write to it (``state`` gives a copy). In float32 this is
+        :func:`reservoir.kernels.esn_advance`, the state update of :meth:`step`.
         """
-        if getattr(u, "shape", None) != self._u.shape:
-            u = np.asarray(u)
-            if u.shape != self._u.shape:
-                raise ValueError(f"u must have shape ({self.input_dim},), got {u.shape}")
+        self._set_input(u)
+        if self._compiled_step:
+            esn_advance(self._step_matrix_t, self._z, self._pre, self._paper_form, self._leak,
+                        self._one_minus_leak)
+            return self._x
         pre = self._pre
-        self._u[:] = u
         np.matmul(self._step_matrix, self._z, out=pre)
         if self._paper_form:
             np.tanh(pre, out=self._x)
@@ -215,6 +227,13 @@ class ESN:
             self._x *= self._one_minus_leak
             self._x += pre
         return self._x
+
+    def _set_input(self, u: np.ndarray) -> None:
+        if getattr(u, "shape", None) != self._u.shape:
+            u = np.asarray(u)
+            if u.shape != self._u.shape:
+                raise ValueError(f"u must have shape ({self.input_dim},), got {u.shape}")
+        self._u[:] = u
 
     # ------------------------------------------------------------------ batch runs
     def run(self, U: np.ndarray, *, units: Sequence[int] | slice | None = None,
@@ -239,7 +258,7 @@ class ESN:
         if self._readout is None:
             raise RuntimeError("predict() needs a trained readout: call fit() or load a model first")
         U = self._check_inputs(U)
-        readout_matrix, _, scalar_row = self._readout
+        readout_matrix, _, scalar_row, _, _ = self._readout
         W_out_t = np.ascontiguousarray(readout_matrix[:, :self.size].T)
         b_out = readout_matrix[:, -1]
         Y = np.empty((U.shape[0], readout_matrix.shape[0]), dtype=self.dtype)
@@ -389,7 +408,8 @@ class ESN:
         self._scalar_output = bool(scalar_output) and self.W_out.shape[0] == 1
         readout = readout.astype(self.dtype)
         self._readout = (readout, np.zeros(readout.shape[0], dtype=self.dtype),
-                         readout[0].copy() if self._scalar_output else None)
+                         readout[0].copy() if self._scalar_output else None,
+                         np.ascontiguousarray(readout[0, :self.size]), readout[0, -1])
 
     # ------------------------------------------------------------------ the harvest loop
     def _harvest(self, U: np.ndarray, *, chunk_steps: int, noise_rng: np.random.Generator | None = None,

@@ -208,7 +208,7 @@ class Simulator:
         for i, (cx, cy, zone) in enumerate(self._capture_zones):
             if present[i]:
                 dx, dy = cx - x, cy - y
-                if math.hypot(dx, dy) <= zone:
+                if math.sqrt(dx * dx + dy * dy) <= zone:  # as sim.step_kernel, to the last bit
                     present[i] = False
                     captures.append(Capture(i, _wrap_deg(math.degrees(math.atan2(dy, dx)) - heading)))
                     if isinstance(self._respawn, tuple):
@@ -234,7 +234,8 @@ class Simulator:
     def _in_capture_zone(self, index: int, x: float, y: float) -> bool:
         """Whether the body at (x, y) is within ``capture_margin`` of target ``index``'s disc."""
         cx, cy, zone = self._capture_zones[index]
-        return math.hypot(cx - x, cy - y) <= zone
+        dx, dy = cx - x, cy - y
+        return math.sqrt(dx * dx + dy * dy) <= zone
 
     def with_params(self, **changes) -> "Simulator":
         return Simulator(self.world, replace(self.params, **changes))

@@ -13,7 +13,8 @@ from app.commands.teach import non_negative_int, positive_int, seed_int
 from app.compare import MeanCommand, TeacherShadow, reappearance_delays
 from app.controllers import ControllerFileError, load_controller
 from app.demo import label_generator
-from app.episode import run_episode, run_generators
+from app.chunked import run_chunked
+from app.episode import run_generators
 from app.errors import UsageError, check_option
 from app.output import emit, progress
 from sim import RobotParams, Simulator
@@ -76,11 +77,10 @@ def run(args: argparse.Namespace) -> int:
             mean = check_option("--label-samples", MeanCommand, teacher, sim, args.label_samples,
                                 label_generator(args.seed))
         shadow = TeacherShadow(teacher, args.steps, mean=mean)
-        watchers.append(shadow)
     elif args.label_samples:
         raise UsageError("--label-samples needs --compare-teacher")
     with progress(args.steps, f"eval {world.name}") as bar:
-        result = run_episode(sim, controller, args.steps, sim_rng, watchers=watchers,
+        result = run_chunked(sim, controller, args.steps, sim_rng, shadow=shadow, watchers=watchers,
                              record=bool(args.trajectory) or shadow is not None,
                              progress=lambda done: bar.update(done - bar.n))
     summary = {"world": world.name, "controller": args.controller, "seed": args.seed, **result.summary(),

@@ -46,6 +46,18 @@ class TargetInView:
         self.labels[i] = bool(np.any(observation.colour > 0.5))
         self.count += 1
 
+    def add_chunk(self, chunk, states: np.ndarray) -> None:
+        """The same for a chunk of a compiled run (``app.chunks.Chunk``): ``states`` (m, N) are
+        the reservoir states after each of its steps."""
+        rows = np.arange((-chunk.start) % self.stride, len(chunk), self.stride)
+        i, m = self.count, rows.size
+        inputs = chunk.inputs[rows]
+        half = inputs.shape[1] // 2
+        self.states[i:i + m] = states[rows]
+        self.inputs[i:i + m, :inputs.shape[1]] = inputs
+        self.labels[i:i + m] = np.any(inputs[:, half:] > 0.5, axis=1)
+        self.count += m
+
     def report(self) -> dict[str, Any]:
         n = self.count
         return decode_report(self.states[:n], self.inputs[:n], self.labels[:n], stride=self.stride)

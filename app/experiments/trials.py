@@ -13,7 +13,8 @@ import numpy as np
 
 from app.compare import TeacherShadow
 from app.controllers import load_controller
-from app.episode import run_episode, run_generators
+from app.chunked import run_chunked
+from app.episode import run_generators
 from reservoir import ESN, ESNConfig
 from sim import Simulator
 from worlds import load_world
@@ -100,24 +101,29 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
         if not hasattr(ctrl, "drift_std_deg"):
             raise ValueError(f"{controller}: this controller has no exploration drift to set")
         ctrl.drift_std_deg = drift_std
-    watchers = []
     shadow = None
     if teacher_for_comparison:
         shadow = TeacherShadow(load_controller(teacher_for_comparison, rng=_child(seed, 4)), steps)
-        watchers.append(shadow)
-    probe = None
+    units = traces = decoder = None
+    probed = None   # the units run_chunked records: the probe's, or all of them for the decoder
     if probe_units and hasattr(ctrl, "esn"):
         units = np.sort(_child(seed, 5).choice(ctrl.esn.size, probe_units, replace=False))
-        probe = _UnitProbe(ctrl, units, steps)
-        watchers.append(probe)
-    decoder = None
+        traces = np.empty((steps, len(units)), dtype=np.float32)
+        probed = units
     if decode_target and getattr(getattr(ctrl, "esn", None), "size", 0):
         from app.experiments.decoder import TargetInView
 
         decoder = TargetInView(ctrl, steps)
-        watchers.append(decoder)
-    result = run_episode(sim, ctrl, steps, sim_rng, watchers=watchers,
-                         record=record or shadow is not None)
+        probed = np.arange(ctrl.esn.size)
+
+    def keep(c) -> None:
+        if traces is not None:
+            traces[c.start:c.start + len(c)] = c.units if decoder is None else c.units[:, units]
+        if decoder is not None:
+            decoder.add_chunk(c, c.units)
+
+    result = run_chunked(sim, ctrl, steps, sim_rng, shadow=shadow, probe_units=probed,
+                         chunk_watchers=[keep] if probed is not None else (), record=record or shadow is not None)
     out: dict[str, Any] = {"world": world, "controller": controller, "seed": seed, "drift_std": drift_std,
                            **result.summary(),
                            "capture_steps": result.capture_steps, "respawn_steps": result.respawn_steps,
@@ -127,9 +133,9 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
         out["turns"] = result.turns.astype(np.float32)
     if shadow is not None:
         out.update(shadow.report(result.turns))
-    if probe is not None:
-        out["units"] = probe.units.tolist()
-        out["unit_traces"] = probe.traces[:result.steps]
+    if units is not None:
+        out["units"] = units.tolist()
+        out["unit_traces"] = traces[:result.steps]
     if decoder is not None:
         out["target_decoder"] = decoder.report()
     return out
@@ -165,12 +171,3 @@ def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
         fitted["path"] = None
     return fitted
 
-
-class _UnitProbe:
-    def __init__(self, controller, units: np.ndarray, steps: int):
-        self.controller = controller
-        self.units = units
-        self.traces = np.empty((steps, len(units)), dtype=np.float32)
-
-    def __call__(self, t, state, observation, turn, events, new_state) -> None:
-        self.traces[t] = self.controller.reservoir_state[self.units]

@@ -251,3 +251,29 @@ def test_target_decoder_reads_the_same_samples_from_chunks(sims, networks):
     assert per_step.count == chunked.count == STEPS // 5 and per_step.labels.any()
     for name in ("states", "inputs", "labels"):
         np.testing.assert_array_equal(getattr(per_step, name), getattr(chunked, name), err_msg=name)
+
+
+def test_context_columns_equal_reference(sims, learned):
+    """A model of two behaviours (sensors, then a context column each) driving with the second."""
+    sim_rng, ctrl_rng = run_generators(12)
+    rows = []
+    run_chunked(sims["E3"], _teacher(learned, ctrl_rng, learning=False), 1200, sim_rng,
+                chunk_watchers=[lambda c: rows.append((c.inputs.copy(), c.turn.copy()))])
+    U = np.vstack([u for u, _ in rows])
+    context = np.zeros((U.shape[0], 2), dtype=np.float32)
+    context[:, 1] = 1.0
+    esn = ESN.preset("RECNA1", input_dim=36, seed=4, input_scaling=5.0)
+    esn.fit(np.hstack([U, context]), np.concatenate([y for _, y in rows]), washout=100)
+
+    def make(behaviour):
+        def controller(rng):
+            recna = RecnaController(esn, rng=rng, behaviours=["explore", "seek"])
+            recna.set_behaviour(behaviour)
+            return recna, {}
+        return controller
+
+    seek, _ = _both(make("seek"), sims["E3"])
+    _assert_same_run(*seek)
+    explore, _ = _both(make("explore"), sims["E3"])
+    _assert_same_run(*explore)
+    assert not np.array_equal(seek[1][1]["turn"], explore[1][1]["turn"])  # the context reaches the reservoir

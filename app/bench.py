@@ -16,12 +16,16 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+from numba import njit
 
+from app.chunked import run_chunked
 from app.demo import load_demo, record_demo
 from app.episode import run_episode, run_generators
 from app.recna import RecnaController
 from reservoir import ESN
-from sim import NO_EVENTS, Simulator
+from reservoir.kernels import matvec_transposed
+from sim import NO_EVENTS, CoverageGrid, Simulator
+from sim.kernels import cast_rays
 from teacher import Inasy
 from worlds import load_world
 
@@ -130,6 +134,55 @@ def _teacher_run(sim: Simulator, seed: int, *, learning: bool) -> Callable[[int]
     return loop
 
 
+def _compiled(sim: Simulator, make: Callable[[], object], seed: int) -> Callable[[int], None]:
+    """The compiled loop: one ``run_chunked`` of ``n`` steps in one chunk (a fresh run each call)."""
+    grid = CoverageGrid(sim.world, sim.params)
+
+    def loop(n: int) -> None:
+        run_chunked(sim, make(), n, np.random.default_rng(seed), engine="compiled", chunk=n, coverage=grid)
+
+    return loop
+
+
+@njit(cache=True, nogil=True)
+def _repeat_matvec(St, z, out, reps):
+    for _ in range(reps):
+        matvec_transposed(St, z, out)
+        z[0] = out[0]  # a dependency between repeats, so none is optimised away
+
+
+@njit(cache=True, nogil=True)
+def _repeat_cast(x, y, angles, max_t, segments, discs, present, t, kind, reps):
+    for _ in range(reps):
+        cast_rays(x, y, angles, max_t, segments, discs, present, t, kind)
+
+
+def _limit_loops(sim: Simulator, esn: ESN) -> dict[str, Callable[[int], None]]:
+    """The 600-unit model's floor: ``n`` bare mat-vecs of its step matrix plus ``n`` 17-ray casts,
+    with the compiled kernel's mat-vec and with numpy's BLAS (``matmul(M, z, out=)`` a call)."""
+    n = sim.params.n_sensors
+    z = np.random.default_rng(0).uniform(-1, 1, esn._step_matrix.shape[1]).astype(np.float32)
+    out = np.empty(esn.size, dtype=np.float32)
+    x, y, heading = sim.initial_state().pose
+    angles = sim._angles_rad + np.deg2rad(heading)
+    t, kind = np.empty(n), np.empty(n, dtype=np.int64)
+    present = np.ones(sim.arena.n_targets, dtype=np.bool_)
+    cast = (x, y, angles, sim.params.radius + sim.params.sensor_range, sim.arena.segments, sim.arena.discs,
+            present, t, kind)
+
+    def compiled(reps: int) -> None:
+        _repeat_matvec(esn._step_matrix_t, z, out, reps)
+        _repeat_cast(*cast, reps)
+
+    def blas(reps: int) -> None:
+        M = esn._step_matrix
+        for _ in range(reps):
+            np.matmul(M, z, out=out)
+        _repeat_cast(*cast, reps)
+
+    return {"limit600_kernel": compiled, "limit600_blas": blas}
+
+
 def measure(*, steps: int = 3000, repeats: int = 7, fit_steps: int = 30_000) -> dict[str, Any]:
     """Run every headline measurement; per-step figures in microseconds, the fit in seconds.
 
@@ -146,8 +199,12 @@ def measure(*, steps: int = 3000, repeats: int = 7, fit_steps: int = 30_000) -> 
     out["teacher_step_us"] = out["teacher_tick_us"] - out["sim_step_us"]
     out["teacher_learning_tick_us"] = 1e6 * _median_per_step(_teacher_run(sim, 3, learning=True), steps, repeats)
 
-    loops = {f"recna{size}": _closed_loop(sim, RecnaController(_trained_esn(size, preset, U, Y)).act, rng)
-             for size, preset in ((400, "RECNA1"), (600, "RECNA3"))}
+    esns = {size: _trained_esn(size, preset, U, Y) for size, preset in ((400, "RECNA1"), (600, "RECNA3"))}
+    loops = {f"recna{size}": _closed_loop(sim, RecnaController(esn).act, rng) for size, esn in esns.items()}
+    for size, esn in esns.items():
+        loops[f"recna{size}_compiled"] = _compiled(sim, lambda esn=esn: RecnaController(esn), seed=0)
+    loops["inasy_compiled"] = _compiled(sim, lambda: Inasy(rng=np.random.default_rng(4), learning=False), seed=3)
+    loops.update(_limit_loops(sim, esns[600]))
     for name, connectivity in (("reservoirpy600", 0.1), ("reservoirpy600_dense", 1.0)):
         act = _reservoirpy_act(U, Y, 600, rc_connectivity=connectivity)
         if act is not None:
@@ -155,10 +212,16 @@ def measure(*, steps: int = 3000, repeats: int = 7, fit_steps: int = 30_000) -> 
     times = _paired(loops, steps, repeats)
     for name, values in times.items():
         out[f"{name}_tick_us"] = 1e6 * statistics.median(values)
-    for name, key in (("reservoirpy600", "speedup_vs_reservoirpy"),
-                      ("reservoirpy600_dense", "speedup_vs_reservoirpy_dense")):
+    for name, key, ours in (("reservoirpy600", "speedup_vs_reservoirpy", "recna600"),
+                            ("reservoirpy600_dense", "speedup_vs_reservoirpy_dense", "recna600"),
+                            ("reservoirpy600", "speedup_compiled_vs_reservoirpy", "recna600_compiled")):
         if name in times:
-            out[key] = statistics.median(r / o for r, o in zip(times[name], times["recna600"]))
+            out[key] = statistics.median(r / o for r, o in zip(times[name], times[ours]))
+    limits = [min(k, b) for k, b in zip(times["limit600_kernel"], times["limit600_blas"])]
+    out["limit600_us"] = min(out["limit600_kernel_tick_us"], out["limit600_blas_tick_us"])
+    out["compiled600_over_limit"] = statistics.median(c / lim for c, lim in zip(times["recna600_compiled"], limits))
+    out["compiled_speedup_400"] = statistics.median(r / c for r, c in zip(times["recna400"], times["recna400_compiled"]))
+    out["compiled_speedup_600"] = statistics.median(r / c for r, c in zip(times["recna600"], times["recna600_compiled"]))
 
     reps = np.tile(U, (fit_steps // len(U) + 1, 1))[:fit_steps]
     targets = np.tile(Y, fit_steps // len(Y) + 1)[:fit_steps]
@@ -173,7 +236,8 @@ def measure(*, steps: int = 3000, repeats: int = 7, fit_steps: int = 30_000) -> 
 
 
 GOALS = {"sim_step_us": 30.0, "teacher_step_us": 20.0, "recna600_tick_us": 40.0, "fit_600_30k_s": 1.5,
-         "speedup_vs_reservoirpy": 1.5}
+         "speedup_vs_reservoirpy": 1.5, "recna400_compiled_tick_us": 10.0, "speedup_compiled_vs_reservoirpy": 2.0,
+         "compiled600_over_limit": 1.3}
 
 
 def format_report(m: dict[str, Any]) -> str:
@@ -196,5 +260,15 @@ def format_report(m: dict[str, Any]) -> str:
         row("speed-up over reservoirpy (median ratio)", "speedup_vs_reservoirpy", "x", ">="),
         row("reservoirpy 0.4 tick, dense W (our model)", "reservoirpy600_dense_tick_us", "us"),
         row("speed-up over dense reservoirpy (median ratio)", "speedup_vs_reservoirpy_dense", "x"),
+        row("compiled loop: RECNA tick, 400 units", "recna400_compiled_tick_us", "us"),
+        row("compiled loop: RECNA tick, 600 units", "recna600_compiled_tick_us", "us"),
+        row("compiled loop: INASY (frozen) tick", "inasy_compiled_tick_us", "us"),
+        row("limit: 600-unit mat-vec + one 17-ray cast", "limit600_us", "us"),
+        row("  with the compiled kernel's mat-vec", "limit600_kernel_tick_us", "us"),
+        row("  with numpy's BLAS matmul", "limit600_blas_tick_us", "us"),
+        row("compiled 600 tick / limit (median ratio)", "compiled600_over_limit", "x"),
+        row("compiled / per-step loop speed-up, 400 units", "compiled_speedup_400", "x"),
+        row("compiled / per-step loop speed-up, 600 units", "compiled_speedup_600", "x"),
+        row("compiled speed-up over reservoirpy (median)", "speedup_compiled_vs_reservoirpy", "x", ">="),
         row("fit: harvest + ridge, 600 units, 30k steps", "fit_600_30k_s", "s"),
     ])

@@ -30,7 +30,7 @@ import numpy as np
 
 from reservoir.config import ESNConfig
 from reservoir.init import Weights, component_sequences, make_weights, network_seed_sequence
-from reservoir.kernels import esn_advance, esn_tick
+from reservoir.kernels import esn_advance, esn_harvest, esn_tick, readout_rows
 from reservoir.io import FORMAT_TAG, FORMAT_VERSION, ReservoirFileError, read_model, write_model
 from reservoir.ridge import RidgeAccumulator
 
@@ -258,7 +258,12 @@ class ESN:
         if self._readout is None:
             raise RuntimeError("predict() needs a trained readout: call fit() or load a model first")
         U = self._check_inputs(U)
-        readout_matrix, _, scalar_row, _, _ = self._readout
+        readout_matrix, _, scalar_row, w_out, b_scalar = self._readout
+        if scalar_row is not None and self._compiled_step:  # the outputs step() gives, bit for bit
+            y = np.empty(U.shape[0], dtype=self.dtype)
+            for start, block in self._harvest(U, chunk_steps=chunk_steps):
+                readout_rows(w_out, block, b_scalar, y[start:start + block.shape[0]])
+            return y
         W_out_t = np.ascontiguousarray(readout_matrix[:, :self.size].T)
         b_out = readout_matrix[:, -1]
         Y = np.empty((U.shape[0], readout_matrix.shape[0]), dtype=self.dtype)
@@ -417,7 +422,9 @@ class ESN:
         """Yield (start, states) blocks of at most ``chunk_steps`` rows, from x(0) = 0.
 
         Each block is a view into one reused buffer: consume it before the next iteration.
-        The input drive (a W_in) U + a b ("paper") or W_in U + b ("common") is one GEMM a block.
+        In float32 the states are :func:`reservoir.kernels.esn_harvest`'s, the closed loop's sums
+        (one compiled call a block); in float64 the input drive (a W_in) U + a b ("paper") or
+        W_in U + b ("common") is one GEMM a block and the recurrence numpy's.
         """
         if chunk_steps < 1:
             raise ValueError(f"chunk_steps must be >= 1, got {chunk_steps}")
@@ -425,10 +432,25 @@ class ESN:
         n = self.size
         block_rows = min(chunk_steps, max(U.shape[0], 1))
         states = np.empty((block_rows, n), dtype=dtype)
-        drive = np.empty((block_rows, n), dtype=dtype)
         carried = np.zeros(n, dtype=dtype)
         scratch = np.empty(n, dtype=dtype)
         paper = self.config.form == "paper"
+        if self._compiled_step:  # the closed loop's kernel: the same states for the same inputs
+            z = np.zeros(self._z.shape[0], dtype=dtype)
+            z[-1] = 1.0
+            no_noise = np.zeros((0, n), dtype=dtype)
+            for start in range(0, U.shape[0], block_rows):
+                rows = min(block_rows, U.shape[0] - start)
+                noise = no_noise
+                if noise_rng is not None and noise_std > 0:
+                    noise = noise_rng.standard_normal((rows, n), dtype=dtype)
+                    noise *= noise_std
+                esn_harvest(self._step_matrix_t, z, scratch, paper, self._leak,
+                            self._one_minus_leak, U[start:start + rows], noise, states[:rows])
+                del noise
+                yield start, states[:rows]
+            return
+        drive = np.empty((block_rows, n), dtype=dtype)
         recurrent, leak, one_minus_leak = self._recurrent, self._leak, self._one_minus_leak
         for start in range(0, U.shape[0], block_rows):
             rows = min(block_rows, U.shape[0] - start)

@@ -100,6 +100,24 @@ def readout_dot(w, x, b):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def readout_rows(w, states, b, out):
+    """``out[t] = readout_dot(w, states[t], b)`` for every row: the closed loop's outputs."""
+    for t in range(states.shape[0]):
+        out[t] = readout_dot(w, states[t], b)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _activate(pre, x, paper_form, leak, one_minus_leak):
+    """x = tanh(pre) ("paper") or x = (1 - a) x + a tanh(pre) ("common"); ``pre`` is overwritten."""
+    if paper_form:
+        tanh32(pre, x)
+    else:
+        tanh32(pre, pre)
+        for i in range(pre.shape[0]):
+            x[i] = one_minus_leak[i] * x[i] + leak[i] * pre[i]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def esn_advance(St, z, pre, paper_form, leak, one_minus_leak):
     """One closed-loop state update of eq. (3), in place.
 
@@ -108,15 +126,31 @@ def esn_advance(St, z, pre, paper_form, leak, one_minus_leak):
     ``St = [M | a W_in | a b].T``; "common": ``x = (1 - a) x + a tanh(W x + W_in u + b)`` with
     ``St = [W | W_in | b].T``. ``pre`` (N,) is scratch.
     """
-    n = pre.shape[0]
     matvec_transposed(St, z, pre)
+    _activate(pre, z[:pre.shape[0]], paper_form, leak, one_minus_leak)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def esn_harvest(St, z, pre, paper_form, leak, one_minus_leak, U, noise, states):
+    """:func:`esn_advance` for every row of ``U`` (T, D), from the state in ``z``: ``states[t] = x(t)``.
+
+    With ``noise`` of T rows, ``noise[t]`` is added to the tanh argument of step t (the state
+    noise of training); with 0 rows there is none. The same sums as the closed loop, so a
+    network fed a run's inputs passes through the states it had in that run.
+    """
+    n = pre.shape[0]
+    d = U.shape[1]
     x = z[:n]
-    if paper_form:
-        tanh32(pre, x)
-    else:
-        tanh32(pre, pre)
+    for t in range(U.shape[0]):
+        for k in range(d):
+            z[n + k] = U[t, k]
+        matvec_transposed(St, z, pre)
+        if noise.shape[0] > 0:
+            for i in range(n):
+                pre[i] += noise[t, i]
+        _activate(pre, x, paper_form, leak, one_minus_leak)
         for i in range(n):
-            x[i] = one_minus_leak[i] * x[i] + leak[i] * pre[i]
+            states[t, i] = x[i]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

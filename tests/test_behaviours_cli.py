@@ -72,11 +72,13 @@ def test_fit_on_two_behaviours_is_one_readout_with_a_context_column_each(two_wal
 
 def test_the_context_chooses_the_side_the_wall_is_kept_on(two_walls, capsys):
     """One readout, two behaviours: driven as follow-left it keeps the wall on its left, as
-    follow-right on its right."""
-    held = {side: run_json(capsys, "eval", "--world", "E1", "--controller", str(two_walls / "both.npz"),
-                           "--behaviour", f"follow-{side}", "--steps", "3000", "--seed", "7") for side in ("left", "right")}
-    assert held["left"]["behaviour"] == "follow-left:80" and held["right"]["behaviour"] == "follow-right:80"
-    assert held["left"]["wall_held"] > 0.4 and held["right"]["wall_held"] > 0.4
+    follow-right on its right (on average over three runs: one 3000-step run's share ranges over
+    0.39-0.70 with the seed, and which seed gives the low one moves with float32 rounding)."""
+    held = {side: [run_json(capsys, "eval", "--world", "E1", "--controller", str(two_walls / "both.npz"),
+                            "--behaviour", f"follow-{side}", "--steps", "3000", "--seed", str(seed))
+                   for seed in (7, 8, 9)] for side in ("left", "right")}
+    assert held["left"][0]["behaviour"] == "follow-left:80" and held["right"][0]["behaviour"] == "follow-right:80"
+    assert all(np.mean([run["wall_held"] for run in runs]) > 0.4 for runs in held.values())
     left_trajectory = two_walls / "l.npz"
     right_trajectory = two_walls / "r.npz"
     for side, path in (("left", left_trajectory), ("right", right_trajectory)):

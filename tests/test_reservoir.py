@@ -281,6 +281,23 @@ def test_step_by_step_equals_batch_predict(form):
     np.testing.assert_allclose(esn.state, esn.run(U[:100])[-1], atol=1e-5)
 
 
+@pytest.mark.parametrize("form", ["paper", "common"])
+def test_batch_states_are_the_closed_loop_states_exactly(form):
+    """fit, run and predict harvest with the closed loop's kernel: fed the inputs a run saw, the
+    network passes through the very states it had in that run (float32, bit for bit)."""
+    U, Y = toy_task(400)
+    esn = ESN(input_dim=5, size=40, pools=((0.5, 0.1), (0.5, 1.0)), form=form, seed=2)
+    esn.fit(U, Y, washout=20)
+    esn.reset()
+    closed = []
+    outputs = []
+    for u in U:
+        outputs.append(esn.step(u))
+        closed.append(esn.state)
+    np.testing.assert_array_equal(np.array(closed), esn.run(U))
+    np.testing.assert_array_equal(np.array(outputs, dtype=np.float32), esn.predict(U))
+
+
 def test_step_with_several_outputs_returns_the_preallocated_array():
     U, Y = toy_task(300)
     esn = ESN(input_dim=5, size=20, seed=0)

@@ -14,6 +14,7 @@ import weakref
 from concurrent.futures import Executor, ProcessPoolExecutor
 from typing import Iterator
 
+from app.compiled import warm_up
 from app.errors import UsageError
 
 _open_pools: "weakref.WeakSet[ProcessPoolExecutor]" = weakref.WeakSet()
@@ -29,8 +30,11 @@ def local_pool(workers: int | None = None) -> Iterator[Executor]:
     and no lock held by a parent thread is inherited. The workers die with their parent
     (:func:`exit_with_parent`), and when the block is left by an exception (an error, Ctrl-C,
     SIGTERM) they are ended at once rather than left to finish their trials.
+    The compiled loop is warmed up here first (``app.compiled.warm_up``), so the workers load its
+    kernels from numba's cache.
     """
     workers = workers or max(1, min(os.cpu_count() or 1, 8))
+    warm_up()  # compiled here once, the workers load the kernels from numba's cache
     saved = {k: os.environ.get(k) for k in _ONE_THREAD}
     os.environ.update(_ONE_THREAD)
     try:
@@ -106,6 +110,8 @@ def dask_executor(address: str) -> Iterator[Executor]:
     except ValueError as exc:                    # a malformed address; unreachable ones are OSErrors
         raise UsageError(f"--scheduler: {exc}") from None
     with client:
+        warm_up()           # fills numba's cache for workers that share this filesystem
+        client.run(warm_up)  # every worker compiles (or loads) the kernels once, before any trial
         yield OneBlasThread(client.get_executor())
 
 

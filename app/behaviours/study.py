@@ -25,7 +25,8 @@ from app.behaviours.context import context_vector, with_context
 from app.behaviours.measures import WallProbe, task_measures
 from app.compare import TeacherShadow
 from app.experiments import roles
-from app.episode import run_episode, run_generators
+from app.chunked import run_chunked
+from app.episode import run_generators
 from app.recna import RecnaController, training_targets
 from reservoir import ESN, ESNConfig, RidgeAccumulator
 from sim import Simulator
@@ -228,8 +229,8 @@ def drive(esn: ESN, name: str, root: int, plan: StudyPlan, teachers: dict[str, s
     shadow = TeacherShadow(supervisor(b, rng=np.random.default_rng(role_seed(root, "shadow", name)),
                                       teacher=teachers.get(name)), plan.test_steps)
     probe = WallProbe(sim, b.side, plan.test_steps) if b.follows else None
-    result = run_episode(sim, controller, plan.test_steps, sim_rng, record=True,
-                         watchers=[shadow] + ([probe] if probe is not None else []))
+    result = run_chunked(sim, controller, plan.test_steps, sim_rng, record=True, shadow=shadow,
+                         watchers=[probe] if probe is not None else ())
     return {**task_measures(result, b, probe), "nmse_vs_supervisor": shadow.report(result.turns)["nmse_vs_teacher"]}
 
 

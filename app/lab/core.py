@@ -32,6 +32,7 @@ from app.lab.background import BackgroundWork
 from app.lab.catalogue import Catalogue, LabError, ModelEntry
 from app.lab.jobs import JobRunner
 from app.lab.live import TRAIL_CAP, LearningCurve, LiveRun
+from app.lab.online import LIVE, LiveLearningCommands
 from app.lab.placefield import TURN, PlaceField, cell_size
 from app.lab.runner import SimRunner
 from app.lab.snapshot import Notices, PlaceView, Snapshot
@@ -50,7 +51,7 @@ __all__ = ["INASY", "REFLEX", "PRESETS", "FitSpec", "LabCore", "LabError", "Mode
            "TRAIL_CAP"]
 
 
-class LabCore(BackgroundWork):
+class LabCore(BackgroundWork, LiveLearningCommands):
     """The lab (see the module docstring).
 
     Args:
@@ -155,18 +156,17 @@ class LabCore(BackgroundWork):
         return self.catalogue.teacher_names()
 
     def drivers(self) -> tuple[str, ...]:
-        return (INASY, REFLEX, *self.catalogue.models())
+        return (INASY, REFLEX, *((LIVE,) if self.live_student is not None else ()), *self.catalogue.models())
 
     # ================================================================ the loop body (sim thread)
     def _advance(self, n: int) -> int:
         """Run up to ``n`` steps; fewer when a stop point is reached or a controller fails."""
-        live = self.live
         for done in range(n):
-            if self._stop_at is not None and live.total >= self._stop_at:
+            if self._stop_at is not None and self.live.total >= self._stop_at:
                 self.runner.playing, self._stop_at = False, None
                 return done
             try:
-                events = live.step(self._driver, self._shadow, self._units, self.place)
+                events = self._step_teaching_live_student()
             except Exception as exc:  # a controller that raises is replaced by the reflexes
                 name = self._driver_name
                 self._set_driver(REFLEX)
@@ -188,6 +188,8 @@ class LabCore(BackgroundWork):
             driver = self.teacher
         elif name == REFLEX:
             driver, shadow = self.reflex, self._frozen_teacher()
+        elif name == LIVE and self.live_student is not None:   # the live student; INASY labels
+            driver, shadow, units = self._live_driver()
         else:
             entry = self.catalogue.get("models", name, "controller")
             from app.recna import RecnaController
@@ -415,7 +417,7 @@ class LabCore(BackgroundWork):
                 plot_appear=plot_appear, curve=np.array(self.curve.rows, dtype=float).reshape(-1, 3),
                 steps_learned=self.steps_learned, drivers=self.drivers(),
                 units=None if self._units is None else self._units.copy(),
-                catalogue_version=self.catalogue.version + self.jobs.version)
+                catalogue_version=self.catalogue.version + self.jobs.version, live=self._live_view())
 
     def summary(self) -> dict[str, Any]:
         with self._lock:

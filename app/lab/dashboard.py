@@ -28,6 +28,7 @@ from app.lab.core import LabCore
 from app.lab.panels.drive import DrivePanel
 from app.lab.panels.editor import EditorPanel
 from app.lab.panels.fit import FitPanel
+from app.lab.panels.online import LiveLearningPanel
 from app.lab.panels.placefield import PlaceFieldPanel
 from app.lab.panels.plots import PlotsPanel
 from app.lab.panels.record import RecordPanel
@@ -93,11 +94,12 @@ class Dashboard:
             self.teacher = TeacherPanel(self)
             self.record = RecordPanel(self)
             self.fit = FitPanel(self)
+            self.live = LiveLearningPanel(self)
             self.worlds = WorldsPanel(self)
         with tabs.add_tab("Edit world", icon=viser.Icon.PENCIL):
             self.editor = EditorPanel(self)
         self.panels = [self.start_here, self.status, self.run, self.drive, self.plots, self.place,
-                       self.teacher, self.record, self.fit, self.worlds, self.editor]
+                       self.teacher, self.record, self.fit, self.live, self.worlds, self.editor]
 
     # ================================================================ the host protocol
     def snapshot(self) -> Snapshot:
@@ -216,6 +218,7 @@ class Dashboard:
                 if self._frames % self.plot_every == 0:
                     self.plots.draw(snap)
                     self.teacher.draw(snap)
+                    self.live.draw(snap)
                 if self._frames % self.field_every == 0:
                     self.place.draw()
             self._forward_notices()

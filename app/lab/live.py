@@ -71,6 +71,7 @@ class LiveRun:
         self.p_units = np.zeros((N_UNITS, P))
         self.p_appear = np.zeros(P)
         self.p_n = 0
+        self.last_label = math.nan            # the teacher's command at the last step (the shadow's, or the driver's)
         self._appear_left = 0
         self.marks_version = 0
         self.collision_marks: list[tuple[int, float, float]] = []
@@ -100,6 +101,7 @@ class LiveRun:
         """
         shadow_turn = self._shadow_turn(shadow)
         turn, state, obs, events = step_once(self.sim, driver, self.state, self.obs, self.events, self.rng)
+        self.last_label = turn if shadow is None else shadow_turn
         self.state, self.obs, self.events = state, obs, events
         self.tally.count(state.t - 1, events)
         i = self.total % TRAIL_CAP

@@ -9,10 +9,14 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from worlds import World
+
+if TYPE_CHECKING:
+    from app.lab.online import LiveView
 
 NOTICES_KEPT = 50
 
@@ -55,6 +59,7 @@ class Snapshot:
     drivers: tuple[str, ...]
     units: np.ndarray | None    # the reservoir units plotted (None when no reservoir drives)
     catalogue_version: int
+    live: "LiveView | None" = None   # the live student (None until 'Learn readout live' is first on)
 
 
 @dataclass

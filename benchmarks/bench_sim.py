@@ -8,10 +8,12 @@ Run: ``.venv/bin/python benchmarks/bench_sim.py`` (about 10 s; ``--quick`` for a
    process (a cache load when ``sim/__pycache__`` holds the compiled kernels);
 2. the median over ``--repeats`` runs of ``--steps`` closed-loop steps in E1 of the time per
    step of ``Simulator.step`` driven by a trivial reflex controller (the controller's own
-   cost, a few array look-ups, is included), then the medians of ``cast_rays`` alone (17 rays,
+   cost, a few array look-ups, is included), then the medians of ``cast_rays_indexed`` alone (17 rays,
    the kernel called directly with preallocated arrays), ``Simulator.cast`` and
    ``Simulator.sense``, all on the states visited by the closed-loop run;
-3. the goal (<= 30 µs per step) and whether it was met.
+3. the goal (<= 30 µs per step) and whether it was met;
+4. with ``--scaled``, ``benchmarks/scaled_world.py``: a world at the vertex limit against E1
+   (load, validate and coverage time and memory; the step, indexed and plain).
 
 The machine is shared and noisy (10-40 % between reruns); the medians damp that.
 """
@@ -82,6 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--quick", action="store_true", help="3 repeats of 1,000 steps, no cold compile")
     parser.add_argument("--no-cold", action="store_true", help="skip the cold-compile child process")
+    parser.add_argument("--scaled", action="store_true", help="also a world at the vertex limit against E1")
     args = parser.parse_args(argv)
     if args.quick:
         args.repeats, args.steps, args.no_cold = 3, 1000, True
@@ -99,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     from sim import Simulator
-    from sim.kernels import cast_rays
+    from sim.kernels import cast_rays_indexed
     from worlds import load_world
 
     sim = Simulator(load_world("E1"))
@@ -132,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # Components, over the visited states.
     angles_rad = np.deg2rad(sim.params.sensor_angles_deg())
-    segs, discs = sim.arena.segments, sim.arena.discs
+    walls, discs = sim.arena.walls, sim.arena.discs
     max_t = sim.params.radius + sim.params.sensor_range
     out_t = np.empty(sim.params.n_sensors)
     out_k = np.empty(sim.params.n_sensors, dtype=np.int64)
@@ -145,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         t = time.perf_counter()
         for _ in range(per):
             for x, y, ang, present in inputs:
-                cast_rays(x, y, ang, max_t, segs, discs, present, out_t, out_k)
+                cast_rays_indexed(x, y, ang, max_t, *walls, discs, present, out_t, out_k)
         cast_times.append(time.perf_counter() - t)
         t = time.perf_counter()
         for _ in range(per):
@@ -165,11 +168,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  step (turn + move + collide + capture + sense, reflex controller): "
           f"median {step_us:6.2f} µs  (min {min(step_times) / args.steps * 1e6:.2f}, "
           f"max {max(step_times) / args.steps * 1e6:.2f})")
-    print(f"  cast_rays kernel alone (17 rays):                                 median {median_us(cast_times, n_comp):6.2f} µs")
+    print(f"  cast_rays_indexed kernel alone (17 rays):                         median {median_us(cast_times, n_comp):6.2f} µs")
     print(f"  Simulator.cast (kernel + array set-up):                            median {median_us(wrapper_times, n_comp):6.2f} µs")
     print(f"  Simulator.sense (cast + noise + colours):                          median {median_us(sense_times, n_comp):6.2f} µs")
     met = step_us <= GOAL_US
     print(f"goal: <= {GOAL_US:.0f} µs per step -> {'met' if met else 'NOT met'} ({step_us:.2f} µs)")
+    if args.scaled:
+        from benchmarks.scaled_world import main as scaled
+
+        scaled(["--repeats", str(min(args.repeats, 7))])
     return 0
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sim.arena import Arena
-from sim.kernels import cast_rays, nearest_segment_point, sense_rays
+from sim.kernels import cast_rays_indexed, nearest_segment_point, nearest_wall, sense_rays
 from sim.params import COLOUR_BLUE, COLOUR_NONE, COLOUR_YELLOW, RobotParams
 from worlds import World
 
@@ -107,10 +107,12 @@ class Simulator:
     ``step`` and ``sense`` are pure: the same state, turn and generator state give the same result.
     """
 
-    def __init__(self, world: World, params: RobotParams | None = None):
+    def __init__(self, world: World, params: RobotParams | None = None, *, cell: float | None = None):
         self.params = params or RobotParams()
         self.world = world
-        self.arena = Arena.build(world, self.params)
+        self.cell = cell           # of the wall-segment grid; the results do not depend on it
+        self.arena = Arena.build(world, self.params, cell=cell)
+        self._one_cell = bool(self.arena.walls[2][0] * self.arena.walls[2][1] == 1)
         self._angles_rad = np.deg2rad(self.params.sensor_angles_deg())
         self._max_t = self.params.radius + self.params.sensor_range
         self._respawn = world.respawn
@@ -135,8 +137,8 @@ class Simulator:
         n = p.n_sensors
         t = np.empty(n)
         kind = np.empty(n, dtype=np.int64)
-        cast_rays(state.x, state.y, self._angles_rad + math.radians(state.heading), self._max_t,
-                  self.arena.segments, self.arena.discs, self._present_array(state.present), t, kind)
+        cast_rays_indexed(state.x, state.y, self._angles_rad + math.radians(state.heading), self._max_t,
+                          *self.arena.walls, self.arena.discs, self._present_array(state.present), t, kind)
         return np.maximum(t - p.radius, 0.0), kind
 
     def sense(self, state: SimState, rng: np.random.Generator) -> Observation:
@@ -151,7 +153,7 @@ class Simulator:
         distance = np.empty(n)
         colour = np.empty(n)
         sense_rays(state.x, state.y, math.radians(state.heading), self._angles_rad, p.radius,
-                   p.sensor_range, noise, p.noise_on_miss, self.arena.segments, self.arena.discs,
+                   p.sensor_range, noise, p.noise_on_miss, *self.arena.walls, self.arena.discs,
                    self._present_array(state.present), _COLOUR_OF_KIND, distance, colour)
         if p.colour_noise > 0:
             flip = rng.random(n) < p.colour_noise
@@ -179,7 +181,10 @@ class Simulator:
         h = math.radians(heading)
         nx = state.x + p.speed * math.cos(h)
         ny = state.y + p.speed * math.sin(h)
-        clearance, qx, qy = nearest_segment_point(nx, ny, self.arena.segments)
+        if self._one_cell:      # the plain loop: the same result, a cheaper call
+            clearance, qx, qy = nearest_segment_point(nx, ny, self.arena.segments)
+        else:                   # exact up to the largest clearance the rules below compare with
+            clearance, qx, qy = nearest_wall(nx, ny, *self.arena.walls, p.radius + p.contact_release)
         x, y = state.x, state.y
         collision = False
         bearing = None
@@ -238,7 +243,7 @@ class Simulator:
         return math.sqrt(dx * dx + dy * dy) <= zone
 
     def with_params(self, **changes) -> "Simulator":
-        return Simulator(self.world, replace(self.params, **changes))
+        return Simulator(self.world, replace(self.params, **changes), cell=self.cell)
 
 
 __all__ = ["Capture", "Events", "NO_EVENTS", "Observation", "SimState", "Simulator"]

@@ -13,25 +13,13 @@ import pytest
 
 from app.cli import main
 from worlds import WorldError, limits, loads_world
+from worlds.synthetic import grid_of_squares
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def squares_world(n: int, *, targets: int = 0, side: float = 20.0, pitch: float = 60.0) -> dict:
-    """A world document with ``n`` square obstacles (4 vertices each) on a grid, start at the left."""
-    columns = max(1, int(np.ceil(np.sqrt(n))))
-    entities = []
-    for k in range(n):
-        x, y = 200 + (k % columns) * pitch, 100 + (k // columns) * pitch
-        entities.append({"kind": "obstacle", "geometry": {"type": "Polygon", "coordinates": [
-            [[x, y], [x + side, y], [x + side, y + side], [x, y + side], [x, y]]]}})
-    width = 300 + columns * pitch
-    for k in range(targets):
-        entities.append({"kind": "target", "radius": 5,
-                         "geometry": {"type": "Point", "coordinates": [50, 60 + 12 * k]}})
-    height = max(200 + (n // columns + 1) * pitch, 100 + 12 * targets)
-    return {"schema": "recna-world", "version": 1, "name": "squares", "bounds": [0, 0, width, height],
-            "start": {"pose": [100, 50 if targets == 0 else 100, 0]}, "entities": entities}
+    return grid_of_squares(n, side=side, pitch=pitch, targets=targets)
 
 
 def refused(doc_or_text, *parts: str) -> WorldError:

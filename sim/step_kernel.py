@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from sim.kernels import nearest_segment_point, sense_rays
+from sim.kernels import nearest_wall, sense_rays
 from sim.params import COLOUR_BLUE, COLOUR_NONE, COLOUR_YELLOW
 
 RESPAWN_NEVER, RESPAWN_ALL_CAPTURED, RESPAWN_AFTER = 0, 1, 2
@@ -43,13 +43,13 @@ def wrap_deg(angle):
 @njit(cache=True, nogil=True)
 def sense(world, params, pose, present, rng, noise, distance, colour):
     """:meth:`sim.Simulator.sense` at ``pose``: ``n`` normal draws (none without noise), then the rays."""
-    segments, discs, zones, angles_rad = world
+    segments, frame, grid, discs, zones, angles_rad = world
     n = angles_rad.shape[0]
     std = params[P_NOISE_STD]
     for i in range(n):
         noise[i] = rng.normal(0.0, std) if std > 0.0 else 0.0
     sense_rays(pose[0], pose[1], math.radians(pose[2]), angles_rad, params[P_RADIUS], params[P_RANGE],
-               noise, params[P_NOISE_ON_MISS] > 0.0, segments, discs, present, _COLOUR_OF_KIND,
+               noise, params[P_NOISE_ON_MISS] > 0.0, segments, frame, grid, discs, present, _COLOUR_OF_KIND,
                distance, colour)
 
 
@@ -71,7 +71,7 @@ def robot_step(world, params, respawn, pose, counters, present, respawn_at, turn
     Returns the events ``(collision, collision_bearing, blocked, captures, first capture's
     bearing, respawned)``; bearings in degrees relative to the new heading (0 when absent).
     """
-    segments, discs, zones, angles_rad = world
+    segments, frame, grid, discs, zones, angles_rad = world
     max_turn = params[P_MAX_TURN]
     radius = params[P_RADIUS]
     turn = min(max(turn, -max_turn), max_turn)
@@ -79,7 +79,8 @@ def robot_step(world, params, respawn, pose, counters, present, respawn_at, turn
     h = math.radians(heading)
     nx = pose[0] + params[P_SPEED] * math.cos(h)
     ny = pose[1] + params[P_SPEED] * math.sin(h)
-    clearance, qx, qy = nearest_segment_point(nx, ny, segments)
+    # exact up to the largest clearance compared below (as Simulator.step)
+    clearance, qx, qy = nearest_wall(nx, ny, segments, frame, grid, radius + params[P_RELEASE])
     collision = False
     bearing = 0.0
     blocked = clearance < radius
@@ -137,7 +138,8 @@ class CompiledWorld:
     """A :class:`sim.Simulator`'s constant data as the arguments of :func:`robot_step`.
 
     Attributes:
-        world: ``(segments, discs, capture zone radii, sensor angles in radians)``.
+        world: ``(segments, frame, grid, discs, capture zone radii, sensor angles in radians)``:
+            the arena's segment grid (``sim.arena.build_walls``) and the rest.
         params: the robot parameters the step reads (rows ``P_*``).
         respawn: ``(mode, low, high)``.
     """
@@ -159,7 +161,7 @@ class CompiledWorld:
             respawn = (RESPAWN_NEVER, 0, 0)
         params = np.array([p.max_turn_deg, p.speed, p.radius, p.contact_release, p.noise_std,
                            float(p.noise_on_miss), p.sensor_range], dtype=np.float64)
-        world = (sim.arena.segments, sim.arena.discs, zones, np.ascontiguousarray(sim._angles_rad))
+        world = (*sim.arena.walls, sim.arena.discs, zones, np.ascontiguousarray(sim._angles_rad))
         return cls(world=world, params=params, respawn=respawn)
 
     @staticmethod

@@ -151,3 +151,35 @@ def test_start_here_pipeline_and_place_field_in_a_browser(tmp_path):
             assert dash.place.view.handle is not None
             ctx.close()
     assert lab_threads() == []
+
+
+def test_learn_readout_live_in_a_browser(tmp_path):
+    """'Learn readout live' clicked in the page: the steps learned and the rolling NMSE show, the
+    curve is drawn, "Drive with: RECNA (live)" and "Freeze to catalogue" work. Screenshot:
+    artifacts/live-1-learning.png."""
+    from app.lab.online import LIVE
+
+    need_browser()
+    ARTIFACTS.mkdir(exist_ok=True)
+    with running_lab(tmp_path, start_dashboard=True, speed=3000.0) as (core, server, dash):
+        with sync_playwright() as p:
+            ctx = launch_chromium(p, tmp_path / "chromium")
+            page = ctx.new_page()
+            page.goto(f"http://127.0.0.1:{server.get_port()}")
+            page.get_by_text("Learn readout live", exact=True).first.wait_for(timeout=20000)
+            page.get_by_text("Learn readout live", exact=True).first.click()      # open the folder
+            page.get_by_role("checkbox", name="Learn readout live").click()
+            page.get_by_text("steps learned", exact=False).first.wait_for(timeout=60000)
+            wait_for(lambda: core.snapshot().live.learned_steps > 1500, timeout=120, what="live learning")
+            page.get_by_role("button", name="Drive with: RECNA (live)").click()
+            wait_for(lambda: core.driver_name == LIVE, what="RECNA (live) driving")
+            page.get_by_text("learning, driving", exact=False).first.wait_for(timeout=20000)
+            page.get_by_role("button", name="Freeze to catalogue").click()
+            wait_for(lambda: any(name.startswith("RECNA1-live-") for name in core.models), timeout=30,
+                     what="the frozen model")
+            page.get_by_text("Readout frozen", exact=False).first.wait_for(timeout=20000)
+            page.get_by_text("Rolling NMSE", exact=False).first.scroll_into_view_if_needed()
+            page.wait_for_timeout(1000)
+            page.screenshot(path=str(ARTIFACTS / "live-1-learning.png"))
+            ctx.close()
+    assert lab_threads() == []

@@ -37,6 +37,7 @@ def test_quick_study_writes_its_report_and_measures_every_readout(quick, capsys)
     switches = study["switches"]
     assert len(switches) == k * (k - 1) and all(s["size"] == QUICK.switch_size for s in switches)
     assert all("wall_steps" in s for s in switches if s["to"].startswith("follow-"))
+    assert all("capture_steps" in s for s in switches if s["to"] == "seek")
     text = (quick / "behaviours.md").read_text()
     assert "## Capacity" in text and "## Switching" in text and "## Two behaviours" in text
     assert (quick / "behaviours.png").stat().st_size > 10_000
@@ -56,6 +57,12 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, argv, message):
     assert main(["study", "behaviours", "--quick", "--out", str(tmp_path), *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_the_study_group_lists_its_studies(capsys):
+    with pytest.raises(SystemExit) as done:
+        main(["study", "--help"])
+    assert done.value.code == 0 and "behaviours" in capsys.readouterr().out
 
 
 def test_roles_are_named_children_of_the_root_seed():

@@ -190,18 +190,19 @@ def _switch_lines(study, plan) -> list[str]:
     lines = ["", f"## Switching ({switches[0]['size']} units, all {len(study['behaviours'])} behaviours)", "",
              f"Driven {plan['switch_before']} steps as the first behaviour in the second's world, then switched. "
              f"Steps until the state decoder names the new behaviour for {plan['settle_window']} steps in a row "
-             f"(state), and, into a wall follower, until its wall stays within 25 % of the set point as long "
-             f"(wall); '-' never within {plan['switch_after']} steps. Mean over seeds where it came, with how "
+             f"(state); into a wall follower, until its wall stays within 25 % of the set point as long "
+             f"(behaviour), into seek until its first capture (behaviour); '-' never within {plan['switch_after']} steps. Mean over seeds where it came, with how "
              "many seeds it came in.", "",
-             "| from | to | state | wall | decoded correctly before the switch |", "|---|---|---|---|---|"]
+             "| from | to | state | behaviour | decoded correctly before the switch |", "|---|---|---|---|---|"]
     pairs = sorted({(s["from"], s["to"]) for s in switches},
                    key=lambda p: (study["behaviours"].index(p[0]), study["behaviours"].index(p[1])))
     for a, b in pairs:
         chosen = [s for s in switches if (s["from"], s["to"]) == (a, b)]
         cols = []
-        for key in ("state_steps", "wall_steps"):
-            values = [s[key] for s in chosen if s.get(key) is not None]
-            cols.append("" if key not in chosen[0] else
+        for keys in (("state_steps",), ("wall_steps", "capture_steps")):
+            key = next((k for k in keys if k in chosen[0]), None)
+            values = [s[key] for s in chosen if s.get(key) is not None] if key else []
+            cols.append("" if key is None else
                         (f"{np.mean(values):.0f} ({len(values)}/{len(chosen)})" if values else f"- (0/{len(chosen)})"))
         before = np.mean([s["decoded_before"] for s in chosen])
         lines.append(f"| {a} | {b} | {cols[0]} | {cols[1]} | {100 * before:.0f} % |")

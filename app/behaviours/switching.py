@@ -8,7 +8,8 @@ drives ``switch_after`` steps more. Two times are measured from the switch:
   readout of the one-hot context, fitted on the training states) names B for ``settle_window``
   consecutive steps: the state has moved to B's region;
 * ``wall_steps`` (B a wall follower): until the wall on B's side stays within
-  ``measures.HOLD_TOLERANCE`` of B's set point for ``settle_window`` consecutive steps.
+  ``measures.HOLD_TOLERANCE`` of B's set point for ``settle_window`` consecutive steps;
+* ``capture_steps`` (B = seek): until the first capture.
 
 Each is the number of steps from the switch to the first step of that window, or None when it
 never came.
@@ -70,7 +71,7 @@ def measure_switches(esn, names: list[str], decoder, *, root: int, plan, role_se
             probe = WallProbe(sim, target.side, steps) if target.follows else None
             if probe is not None:
                 watchers.append(probe)
-            run_episode(sim, controller, steps, sim_rng, watchers=watchers)
+            result = run_episode(sim, controller, steps, sim_rng, watchers=watchers)
             after = slice(plan.switch_before, steps)
             row = {"seed": root, "size": esn.size, "from": a, "to": b,
                    "decoded_before": float(np.mean(switch.decoded[:plan.switch_before] == names.index(a))),
@@ -78,5 +79,8 @@ def measure_switches(esn, names: list[str], decoder, *, root: int, plan, role_se
             if probe is not None:
                 near = np.abs(probe.distances[after] - target.distance) <= HOLD_TOLERANCE * target.distance
                 row["wall_steps"] = settled_after(near, plan.settle_window)
+            if target.kind == "seek":
+                later = [t - plan.switch_before for t in result.capture_steps if t >= plan.switch_before]
+                row["capture_steps"] = later[0] if later else None
             rows.append(row)
     return rows

@@ -9,11 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from app.behaviours import parse_behaviour, parse_behaviours
+from app.behaviours import parse_behaviours
 from app.behaviours.context import (DEFAULT_CONTEXT_SCALE, ContextError, annotate, behaviours_to_fit, check_scale,
-                                    context_vector, with_context)
+                                    training_pair)
 from app.demo import LABELS, DemoFileError, load_demo
-from app.recna import AT_LIMIT, check_extend_from, check_extended_target, training_targets
+from app.recna import AT_LIMIT, check_extend_from, check_extended_target
 from app.errors import UsageError, check_option
 from app.experiments.plan import FULL
 from app.output import emit, progress as progress_bar
@@ -90,13 +90,9 @@ def run(args: argparse.Namespace) -> int:
     demos = [load_demo(path) for path in args.demo]
     behaviours = behaviours_to_fit([(path, demo.behaviour) for path, demo in zip(args.demo, demos)],
                                    None if order is None else [b.name for b in order])
-    sequences = []
-    for demo in demos:
-        inputs, targets = training_sequence(demo, washout=args.washout, labels=args.labels,
-                                            extend_to=args.extend_saturated, extend_from=args.extend_from)
-        if behaviours:
-            inputs = with_context(inputs, context_vector(behaviours, demo.behaviour, args.context_scale))
-        sequences.append((inputs, targets))
+    sequences = [training_sequence(demo, behaviours, scale=args.context_scale, washout=args.washout,
+                                   labels=args.labels, extend_to=args.extend_saturated,
+                                   extend_from=args.extend_from) for demo in demos]
     total_steps = sum(len(turn) for _, turn in sequences)
     if behaviours:
         config = config.replace(input_dim=INPUT_DIM + len(behaviours))
@@ -152,17 +148,14 @@ def _config_from_args(args: argparse.Namespace) -> ESNConfig:
         raise UsageError(str(exc)) from None
 
 
-def training_sequence(demo, *, washout: int = 0, labels: str = "commanded", extend_to: float | None = None,
-                      extend_from: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """A loaded demonstration's (inputs (T, 34) float32, targets (T,)), checked for training; the
-    targets are ``app.recna.training_targets(demo, labels=labels, extend_to=extend_to,
-    extend_from=extend_from)``, not extended for a behaviour whose hard turns are not extended
-    (``Behaviour.extends_hard_turns``: the wall followers)."""
+def training_sequence(demo, behaviours: list[str], *, scale: float, washout: int = 0, labels: str = "commanded",
+                      extend_to: float | None = None, extend_from: float | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """A loaded demonstration's (inputs (T, 34 + K) float32, targets (T,)), checked for training
+    (``app.behaviours.context.training_pair``)."""
     path = demo.path
-    if demo.behaviour is not None and not parse_behaviour(demo.behaviour).extends_hard_turns:
-        extend_to = extend_from = None
     if demo.inputs.shape[1] != INPUT_DIM:
         raise DemoFileError(f"{path}: inputs have {demo.inputs.shape[1]} columns, a RECNA model takes {INPUT_DIM}")
     if demo.steps <= washout:
         raise DemoFileError(f"{path}: {demo.steps} steps, not more than the washout {washout}")
-    return demo.inputs, training_targets(demo, labels=labels, extend_to=extend_to, extend_from=extend_from)
+    return training_pair(demo, behaviours, scale=scale, labels=labels, extend_to=extend_to, extend_from=extend_from)

@@ -17,6 +17,7 @@ from app.lab import pipeline, work
 from app.lab.catalogue import LabError
 from app.lab.jobs import Job
 from app.lab.work import FitSpec
+from app.errors import check_option
 
 
 class BackgroundWork:
@@ -53,14 +54,17 @@ class BackgroundWork:
 
     # ================================================================ jobs
     def record(self, steps: int, *, name: str | None = None, driver: str | None = None,
-               label_samples: int = FULL.label_samples) -> Job:
+               label_samples: int = FULL.label_samples, behaviour: str | None = None) -> Job:
         """Record ``steps`` steps of the frozen teacher in the current world (a background job).
 
         With ``driver``, the name of a fitted model, that model drives and the teacher labels every
         step with what it would command (data aggregation, ``app.demo.record_demo``). With
         ``label_samples`` K > 0 (by default as ``recna reproduce``) each step is also labelled with
         the teacher's mean command over K fresh sensings (noise-averaged labels, fitted with
-        ``FitSpec(labels="mean")``, the default).
+        ``FitSpec(labels="mean")``, the default). ``behaviour`` names what is demonstrated
+        (``app.behaviours``): ``explore`` and ``seek`` are the lab's teacher, the others their
+        innate supervisors; the recording is named with it, and a fit on recordings of several
+        behaviours makes one readout of them all.
         """
         steps, label_samples = int(steps), int(label_samples)
         if steps < 2:
@@ -71,14 +75,21 @@ class BackgroundWork:
             raise LabError(f"no fitted model called {driver!r} to drive the recording")
         if label_samples < 0:
             raise LabError(f"noise-averaged labels need 0 or more sensings a step, got {label_samples}")
+        if behaviour is not None:
+            from app.behaviours import parse_behaviour
+
+            behaviour = check_option("behaviour", parse_behaviour, behaviour, error=LabError).name
         rng, label_rng = self._rng(), self._rng() if label_samples else None
-        stem = f"{self.live.sim.world.name}-{steps}" + ("-aggregated" if driver else "")   # the driver is in its meta
+        stem = (f"{self.live.sim.world.name}-{steps}" + (f"-{behaviour.replace(':', '_')}" if behaviour else "")
+                + ("-aggregated" if driver else ""))   # the driver is in its meta
         reserved = self.catalogue.reserve("recordings", name or f"{stem}-{self.store.stamp()}")
         take = lambda: self.call(lambda: (self._frozen_teacher(), self.live.sim)).result(10)  # noqa: E731
         order = work.RecordOrder(take=take, steps=steps, name=reserved, rng=rng,
                                  label_samples=label_samples, label_rng=label_rng, seed=self.seed,
-                                 driver_path=self.store.model_path(driver) if driver else None, driver_name=driver)
-        label = f"record {steps} steps" + (f" driven by {driver}" if driver else "")
+                                 driver_path=self.store.model_path(driver) if driver else None, driver_name=driver,
+                                 behaviour=behaviour)
+        label = f"record {steps} steps" + (f" of {behaviour}" if behaviour else "") + (
+            f" driven by {driver}" if driver else "")
         return self.jobs.submit("record", label, lambda job: work.record(job, self.catalogue, order))
 
     def fit(self, recording: str | Sequence[str], spec: FitSpec | None = None, *,

@@ -27,7 +27,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.episode import run_generators
-from app.errors import one_line
+from app.errors import check_option, one_line
 from app.lab.background import BackgroundWork
 from app.lab.catalogue import Catalogue, LabError, ModelEntry
 from app.lab.jobs import JobRunner
@@ -86,6 +86,7 @@ class LabCore(BackgroundWork, LiveLearningCommands):
         self.teacher_world = first.name
         self.reflex = reflex_only(self._rng())
         self.recna_drift_deg = 0.0
+        self._behaviour: str | None = None     # the behaviour last chosen for a readout of several
         self._driver_name, self._driver = INASY, self.teacher
         self._shadow: Controller | None = None
         self._units: np.ndarray | None = None
@@ -194,7 +195,13 @@ class LabCore(BackgroundWork, LiveLearningCommands):
             entry = self.catalogue.get("models", name, "controller")
             from app.recna import RecnaController
 
-            driver = RecnaController(entry.esn, name=name, drift_std_deg=self.recna_drift_deg, rng=self._rng())
+            from app.behaviours.context import model_behaviours
+
+            behaviours, scale = model_behaviours(entry.esn, name)
+            driver = RecnaController(entry.esn, name=name, drift_std_deg=self.recna_drift_deg, rng=self._rng(),
+                                     behaviours=behaviours, context_scale=scale)
+            if self._behaviour in behaviours:
+                driver.set_behaviour(self._behaviour)     # the behaviour last chosen, if this readout has it
             shadow, units = self._frozen_teacher(), entry.units
         for ctrl in (driver, shadow):
             if ctrl is not None and ctrl is not self.teacher:
@@ -292,6 +299,20 @@ class LabCore(BackgroundWork, LiveLearningCommands):
         if name not in self.drivers():
             raise LabError(f"no controller called {name!r} (have: {', '.join(self.drivers())})")
         return self.call(lambda: self._set_driver(name))
+
+    def set_behaviour(self, name: str) -> Future:
+        """The behaviour the driving readout of several produces, from the next step on (the
+        reservoir keeps its state; the plots mark the switch). LabError if it has none such."""
+        from app.behaviours import parse_behaviour
+
+        canonical = check_option("behaviour", parse_behaviour, name, error=LabError).name
+        def do():
+            if canonical not in (getattr(self._driver, "behaviours", None) or []):
+                raise LabError(f"{self._driver_name} has no behaviour {canonical}")
+            self._driver.set_behaviour(canonical)
+            self._behaviour = canonical
+            self.live.mark_switch()
+        return self.call(do)
 
     def start_learning(self, *, from_scratch: bool = False, steps: int | None = None) -> Future:
         """INASY drives and learns live in the current world (from scratch or continuing); with
@@ -401,7 +422,7 @@ class LabCore(BackgroundWork, LiveLearningCommands):
         with self._lock:
             live, s = self.live, self.live.state
             start, trail = live.trail_window(self.trail_steps)
-            plot_t, plot_turn, plot_shadow, plot_units, plot_appear = live.plots()
+            plot_t, plot_turn, plot_shadow, plot_units, plot_appear, plot_switch = live.plots()
             ray_true, ray_reading, ray_colour = live.rays()
             return Snapshot(
                 world=live.sim.world, world_version=self.world_version, t=s.t, total=live.total,
@@ -414,7 +435,9 @@ class LabCore(BackgroundWork, LiveLearningCommands):
                 collision_marks=live.marks_after(live.collision_marks, start),
                 capture_marks=live.marks_after(live.capture_marks, start),
                 plot_t=plot_t, plot_turn=plot_turn, plot_shadow=plot_shadow, plot_units=plot_units,
-                plot_appear=plot_appear, curve=np.array(self.curve.rows, dtype=float).reshape(-1, 3),
+                plot_appear=plot_appear, plot_switch=plot_switch,
+                behaviours=tuple(getattr(self._driver, "behaviours", ()) or ()),
+                behaviour=getattr(self._driver, "behaviour", None), curve=np.array(self.curve.rows, dtype=float).reshape(-1, 3),
                 steps_learned=self.steps_learned, drivers=self.drivers(),
                 units=None if self._units is None else self._units.copy(),
                 catalogue_version=self.catalogue.version + self.jobs.version, live=self._live_view())

@@ -20,7 +20,7 @@ from sim import NO_EVENTS, Controller, Events, Simulator
 TRAIL_CAP = 20_000         # the longest trail the lab keeps
 MARK_CAP = 400             # collision / capture marks kept
 WINDOW = 1000              # learning curve: events per this many steps
-APPEAR_STEPS = 8           # the "target appears" marker stays up this many plotted steps
+APPEAR_STEPS = 8           # the "target appears" (and "behaviour switched") marker stays up this many plotted steps
 
 
 class LearningCurve:
@@ -70,9 +70,11 @@ class LiveRun:
         self.p_shadow = np.full(P, np.nan)
         self.p_units = np.zeros((N_UNITS, P))
         self.p_appear = np.zeros(P)
+        self.p_switch = np.zeros(P)
         self.p_n = 0
         self.last_label = math.nan            # the teacher's command at the last step (the shadow's, or the driver's)
         self._appear_left = 0
+        self._switch_left = 0
         self.marks_version = 0
         self.collision_marks: list[tuple[int, float, float]] = []
         self.capture_marks: list[tuple[int, float, float]] = []
@@ -122,12 +124,15 @@ class LiveRun:
                 place.add(state.x, state.y, float(activations[place.source]))
         if events is not NO_EVENTS:
             self._mark(events)
-        if self._appear_left > 0:
-            self.p_appear[j] = 1.0
-            self._appear_left -= 1
-        else:
-            self.p_appear[j] = 0.0
+        self.p_appear[j] = 1.0 if self._appear_left > 0 else 0.0
+        self._appear_left = max(0, self._appear_left - 1)
+        self.p_switch[j] = 1.0 if self._switch_left > 0 else 0.0
+        self._switch_left = max(0, self._switch_left - 1)
         return events
+
+    def mark_switch(self) -> None:
+        """Mark the coming steps in the plots: the driver's behaviour was switched."""
+        self._switch_left = APPEAR_STEPS
 
     def _shadow_turn(self, shadow: Controller | None) -> float:
         return shadow.act(self.obs, self.events) if shadow is not None else math.nan
@@ -154,12 +159,12 @@ class LiveRun:
         return start, self.trail[np.arange(start, self.total) % TRAIL_CAP].copy()
 
     def plots(self) -> tuple[np.ndarray, ...]:
-        """(t, turn, shadow, units (N_UNITS, n), appear), oldest first."""
+        """(t, turn, shadow, units (N_UNITS, n), appear, switch), oldest first."""
         P = self.plot_steps
         n = min(self.p_n, P)
         order = np.arange(self.p_n - n, self.p_n) % P
         return (self.p_t[order].copy(), self.p_turn[order].copy(), self.p_shadow[order].copy(),
-                self.p_units[:, order].copy(), self.p_appear[order].copy())
+                self.p_units[:, order].copy(), self.p_appear[order].copy(), self.p_switch[order].copy())
 
     def rays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per sensor, d.u. from the body's surface: (true distance to the hit, capped at the range;

@@ -54,6 +54,9 @@ class Snapshot:
     plot_shadow: np.ndarray     # the turn INASY would command (NaN when INASY drives)
     plot_units: np.ndarray      # (N_UNITS, P) (zeros when no reservoir drives)
     plot_appear: np.ndarray     # 1 for a few steps after a target appears
+    plot_switch: np.ndarray     # 1 for a few steps after the behaviour was switched
+    behaviours: tuple[str, ...]  # the driving readout's behaviours (empty: none to choose)
+    behaviour: str | None       # the one it produces now
     curve: np.ndarray           # (m, 3): thousands of steps learned, collisions, captures per WINDOW
     steps_learned: int
     drivers: tuple[str, ...]

@@ -44,13 +44,15 @@ class FitSpec:
     extend_from: float = FULL.extend_from             # the smallest turn fitted as +-extend_saturated
     labels: str = "mean" if FULL.label_samples else "commanded"   # "mean": noise-averaged labels (app.demo)
 
-    def build(self):
+    def build(self, context_inputs: int = 0):
+        """The untrained reservoir: 34 sensor inputs, and ``context_inputs`` more (a column per behaviour)."""
         from reservoir import ESN
 
         scaling = float(self.input_scaling)
+        dim = INPUT_DIM + int(context_inputs)
         if self.preset.upper() in PRESETS:
-            return ESN.preset(self.preset.upper(), input_dim=INPUT_DIM, seed=int(self.seed), input_scaling=scaling)
-        return ESN(input_dim=INPUT_DIM, size=int(self.size), pools=self.pools,
+            return ESN.preset(self.preset.upper(), input_dim=dim, seed=int(self.seed), input_scaling=scaling)
+        return ESN(input_dim=dim, size=int(self.size), pools=self.pools,
                    spectral_radius=float(self.spectral_radius), input_scaling=scaling, seed=int(self.seed))
 
     def check(self, recordings: Sequence[Recording]) -> None:
@@ -64,6 +66,12 @@ class FitSpec:
                          note=" (0: off)", error=LabError)
             check_option("hard turns from", check_extend_from, float(self.extend_from), error=LabError)
         check_option("fit to", check_labels, self.labels, error=LabError)
+        from app.behaviours.context import ContextError, behaviours_to_fit
+
+        try:
+            behaviours_to_fit([(r.name, r.meta.get("behaviour")) for r in recordings])
+        except ContextError as exc:
+            raise LabError(str(exc)) from None
         unlabelled = [r.name for r in recordings if self.labels == "mean" and not r.meta.get("label_samples")]
         if unlabelled:
             raise LabError(f"{', '.join(unlabelled)}: recorded without noise-averaged labels "
@@ -87,6 +95,7 @@ class RecordOrder:
     driver_path: Any = None           # a fitted model's file: that model drives, the teacher labels
     driver_name: str | None = None
     seed: int = 0
+    behaviour: str | None = None      # the behaviour demonstrated: explore/seek = the teacher, else innate
 
 
 def record(job: Job, catalogue: Catalogue, order: RecordOrder) -> Recording:
@@ -101,13 +110,25 @@ def record(job: Job, catalogue: Catalogue, order: RecordOrder) -> Recording:
             from reservoir import ESN
 
             # its own copy: the model may be driving the live robot at the same time
-            driving = RecnaController(ESN.load(order.driver_path), name=order.driver_name)
+            from app.behaviours.context import model_behaviours
+
+            esn = ESN.load(order.driver_path)
+            behaviours, scale = model_behaviours(esn, order.driver_name)
+            driving = RecnaController(esn, name=order.driver_name, behaviours=behaviours, context_scale=scale)
+            if order.behaviour in behaviours:
+                driving.set_behaviour(order.behaviour)
         frozen, sim = order.take()
+        if order.behaviour is not None:
+            from app.behaviours import parse_behaviour, supervisor
+
+            b = parse_behaviour(order.behaviour)
+            if not b.needs_teacher:                 # explore / seek: the lab's own teacher demonstrates
+                frozen = supervisor(b, rng=order.rng, robot=sim.params)
         path = store.folder("recordings") / f"{order.name}.npz"
         steps = order.steps
         record_demo(sim, frozen, steps, order.rng, path,
                     meta_extra={"seed": order.seed, "source": "recna lab"}, driver=driving,
-                    label_samples=order.label_samples, label_rng=order.label_rng,
+                    label_samples=order.label_samples, label_rng=order.label_rng, behaviour=order.behaviour,
                     progress=lambda done: job.set_progress(done / steps), should_stop=job.should_stop)
         job.check()
         rec = store.recording_info(path)
@@ -121,18 +142,23 @@ def record(job: Job, catalogue: Catalogue, order: RecordOrder) -> Recording:
 
 def fit(job: Job, catalogue: Catalogue, recordings: Sequence[Recording], spec: FitSpec,
         wanted: str | None) -> ModelEntry:
-    """Fit a readout on the recordings (each its own sequence with its own washout) and list it."""
-    from app.demo import load_demo
-    from app.recna import training_targets
+    """Fit a readout on the recordings (each its own sequence with its own washout) and list it.
 
-    esn = spec.build()
-    job.check()
+    Recordings of different behaviours make one readout of them all, a context input per
+    behaviour (``app.behaviours.context``), as ``recna fit`` does.
+    """
+    from app.behaviours.context import DEFAULT_CONTEXT_SCALE, annotate, behaviours_to_fit, training_pair
+    from app.demo import load_demo
+
     demos = [load_demo(rec.path) for rec in recordings]
+    behaviours = behaviours_to_fit([(rec.name, d.behaviour) for rec, d in zip(recordings, demos)])
+    esn = spec.build(context_inputs=len(behaviours))
+    if behaviours:
+        annotate(esn, behaviours, DEFAULT_CONTEXT_SCALE)
+    job.check()
     washout = min(int(spec.washout), max(0, min(d.steps for d in demos) - 2))
     extend_to = spec.extend_saturated or None          # 0: off
-    esn.fit([(np.asarray(d.inputs, dtype=np.float32),
-              np.asarray(training_targets(d, labels=spec.labels, extend_to=extend_to,
-                                          extend_from=float(spec.extend_from)), dtype=np.float64))
+    esn.fit([training_pair(d, behaviours, labels=spec.labels, extend_to=extend_to, extend_from=float(spec.extend_from))
              for d in demos],
             washout=washout, ridge=float(spec.ridge), progress=job.set_progress)
     job.check()
@@ -144,7 +170,7 @@ def fit(job: Job, catalogue: Catalogue, recordings: Sequence[Recording], spec: F
                  "world": recordings[0].world, "preset": spec.preset,
                  "ridge": spec.ridge, "washout": washout, "seed": spec.seed,
                  "extend_saturated": spec.extend_saturated, "extend_from": spec.extend_from,
-                 "labels": spec.labels, "training_nmse": esn.training_nmse}
+                 "labels": spec.labels, "training_nmse": esn.training_nmse, "behaviours": behaviours}
         catalogue.store.save_model(esn, name, notes)
     except BaseException:
         catalogue.release("models", name)

@@ -7,6 +7,7 @@ from app.lab.host import Host, Panel, set_options
 from app.lab.snapshot import Snapshot
 
 NO_MODEL = "(no fitted readouts yet)"
+NO_BEHAVIOURS = "(this driver has one behaviour)"
 
 
 class DrivePanel(Panel):
@@ -19,6 +20,11 @@ class DrivePanel(Panel):
             self.readout = gui.add_dropdown("Readout", [NO_MODEL])
             self.recna = gui.add_button("Drive with: RECNA")
             self.recna.on_click(guard(self._drive_with_recna))
+            self.behaviour = gui.add_dropdown(
+                "Behaviour", [NO_BEHAVIOURS], disabled=True,
+                hint="for a readout fitted on several behaviours: the one it produces, switched on the next step")
+            self.behaviour.on_update(guard(self._switch))
+            self._shown: tuple = ()
             self.drift = gui.add_number("RECNA drift (deg)", initial_value=self.lab.recna_drift_deg,
                                         min=0.0, max=15.0, step=0.5,
                                         hint="a random wander added to RECNA's turn (0: none); "
@@ -32,6 +38,22 @@ class DrivePanel(Panel):
         if name == NO_MODEL or name not in self.lab.models:
             raise ValueError("no fitted readout yet: record a demonstration and press Fit first")
         self.lab.drive_with(name)
+
+    def _switch(self, event) -> None:
+        value = self.behaviour.value
+        if value != NO_BEHAVIOURS and value != self.host.snapshot().behaviour:
+            self.lab.set_behaviour(value)
+
+    def refresh(self, snap: Snapshot) -> None:
+        shown = (snap.behaviours, snap.behaviour)
+        if shown == self._shown:
+            return
+        self._shown = shown
+        options = list(snap.behaviours) or [NO_BEHAVIOURS]
+        set_options(self.behaviour, options, snap.behaviour if snap.behaviour in options else options[0])
+        if snap.behaviour in options and self.behaviour.value != snap.behaviour:
+            self.behaviour.value = snap.behaviour
+        self.behaviour.disabled = not snap.behaviours
 
     def catalogue_changed(self, snap: Snapshot) -> None:
         names = list(self.lab.models) or [NO_MODEL]

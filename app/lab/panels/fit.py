@@ -43,6 +43,14 @@ class FitPanel(Panel):
                                                 "(a recording with noise-averaged labels)")
             self.train_on = gui.add_dropdown("Train on", [NO_RECORDING])
             self.also_train_on = gui.add_dropdown("Also train on", [NO_EXTRA])
+            self.add = gui.add_button("Add to the fit", icon=viser.Icon.PLUS,
+                                      hint="train on several recordings: recordings of different behaviours "
+                                           "make one readout of them all, the behaviour chosen while it drives")
+            self.add.on_click(guard(self._add))
+            self.clear = gui.add_button("Clear the added", icon=viser.Icon.X)
+            self.clear.on_click(guard(self._clear))
+            self.added_view = gui.add_markdown("")
+            self.added: list[str] = []
             self.fit = gui.add_button("Fit", icon=viser.Icon.BRAIN)
             self.fit.on_click(guard(self._fit))
             self.progress = gui.add_progress_bar(0.0, animated=False)
@@ -63,10 +71,29 @@ class FitPanel(Panel):
         recording = self.train_on.value
         if recording == NO_RECORDING:
             raise ValueError("no recording to train on: press Record first")
-        also = self.also_train_on.value
-        recordings = [recording] + ([also] if also not in (NO_EXTRA, recording) else [])
+        recordings = self.recordings()
         self.lab.fit(recordings, self.spec())
         set_content(self.state, f"fitting {self.preset.value} on {' + '.join(recordings)} ...")
+
+    def recordings(self) -> list[str]:
+        """What Fit trains on: Train on, Also train on, then the added ones (each once)."""
+        chosen = [self.train_on.value, self.also_train_on.value] + self.added
+        return list(dict.fromkeys(r for r in chosen if r not in (NO_EXTRA, NO_RECORDING)))
+
+    def _add(self, event) -> None:
+        name = self.also_train_on.value if self.also_train_on.value != NO_EXTRA else self.train_on.value
+        if name not in self.lab.recordings:
+            raise ValueError("no recording to add: pick one in 'Also train on'")
+        if name not in self.added:
+            self.added.append(name)
+        self._show_added()
+
+    def _clear(self, event) -> None:
+        self.added.clear()
+        self._show_added()
+
+    def _show_added(self) -> None:
+        set_content(self.added_view, f"also training on: {', '.join(self.added)}" if self.added else "")
 
     def refresh(self, snap: Snapshot) -> None:
         job = last_job(self.lab, "fit")
@@ -80,9 +107,12 @@ class FitPanel(Panel):
         names = recs or [NO_RECORDING]
         set_options(self.train_on, names, names[-1])
         set_options(self.also_train_on, [NO_EXTRA] + recs, NO_EXTRA)
-        rows = ["| readout | units | NMSE | trained on |", "|---|---:|---:|---|"]
+        self.added = [r for r in self.added if r in self.lab.recordings]
+        self._show_added()
+        rows = ["| readout | units | NMSE | trained on | behaviours |", "|---|---:|---:|---|---|"]
         for m in self.lab.models.values():
             d = m.describe()
             nmse = "?" if d["nmse"] is None else f"{d['nmse']:.4f}"
-            rows.append(f"| {d['name']} | {d['size']} | {nmse} | {d['recording'] or '?'} |")
+            behaviours = ", ".join(m.esn.annotations.get("behaviours", [])) or "-"
+            rows.append(f"| {d['name']} | {d['size']} | {nmse} | {d['recording'] or '?'} | {behaviours} |")
         set_content(self.table, "\n".join(rows) if len(rows) > 2 else "_no fitted readouts yet_")

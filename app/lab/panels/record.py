@@ -11,6 +11,10 @@ from app.lab.snapshot import Snapshot
 
 NO_RECORDING = "(no recordings yet)"
 TEACHER_DRIVES = "INASY (the teacher)"
+UNNAMED = "(not named)"
+#: The "Behaviour" choices: the teacher unnamed, or a behaviour (app.behaviours); a follower's
+#: distance comes from "Wall distance".
+BEHAVIOUR_CHOICES = (UNNAMED, "explore", "seek", "follow-left", "follow-right", "avoid-only")
 
 
 class RecordPanel(Panel):
@@ -23,6 +27,13 @@ class RecordPanel(Panel):
             self.driver = gui.add_dropdown("Driven by", [TEACHER_DRIVES],
                                            hint="a fitted model drives and the teacher labels each step "
                                                 "(data aggregation); then fit on both recordings")
+            self.behaviour = gui.add_dropdown(
+                "Behaviour", BEHAVIOUR_CHOICES, initial_value=UNNAMED,
+                hint="what the recording demonstrates: explore / seek are the teacher (learned in E1 / E3); "
+                     "follow-left / follow-right the innate wall follower; avoid-only the reflexes. "
+                     "Recordings of several behaviours fit one readout of them all")
+            self.wall = gui.add_number("Wall distance (d.u.)", initial_value=80.0, min=10.0, max=250.0, step=5.0,
+                                       hint="a wall follower's set point, from the body to the wall")
             self.label_samples = gui.add_number(
                 "Noise-averaged labels", initial_value=FULL.label_samples, min=0, max=256, step=1,
                 hint="0: off; K > 0 also labels each step with the teacher's mean command over K fresh "
@@ -38,7 +49,14 @@ class RecordPanel(Panel):
     def _record(self, event) -> None:
         driver = self.driver.value
         self.lab.record(int(self.steps.value), driver=None if driver == TEACHER_DRIVES else driver,
-                        label_samples=int(self.label_samples.value))
+                        label_samples=int(self.label_samples.value), behaviour=self.chosen_behaviour())
+
+    def chosen_behaviour(self) -> str | None:
+        """The behaviour name the controls say (None: the teacher, not named)."""
+        kind = self.behaviour.value
+        if kind == UNNAMED:
+            return None
+        return f"{kind}:{float(self.wall.value):g}" if kind.startswith("follow-") else kind
 
     def _download(self, event) -> None:
         rec = self.lab.recordings.get(self.pick.value)
@@ -57,7 +75,7 @@ class RecordPanel(Panel):
         names = [r.name for r in recs] or [NO_RECORDING]
         set_options(self.pick, names, names[-1])
         set_options(self.driver, [TEACHER_DRIVES] + list(self.lab.models), TEACHER_DRIVES)
-        rows = ["| recording | world | steps | averaged labels | MB |", "|---|---|---:|---:|---:|"]
-        rows += [f"| {r.name} | {r.world} | {r.steps:,} | {r.meta.get('label_samples') or '-'} | "
-                 f"{r.size / 1e6:.2f} |" for r in recs]
+        rows = ["| recording | behaviour | world | steps | averaged labels | MB |", "|---|---|---|---:|---:|---:|"]
+        rows += [f"| {r.name} | {r.meta.get('behaviour') or '-'} | {r.world} | {r.steps:,} | "
+                 f"{r.meta.get('label_samples') or '-'} | {r.size / 1e6:.2f} |" for r in recs]
         set_content(self.table, "\n".join(rows) if recs else "_no recordings yet_")

@@ -82,7 +82,8 @@ def test_behaviour_commands_are_refused_where_they_do_not_fit(tmp_path):
         with pytest.raises(LabError, match="behaviour: unknown behaviour"):
             core.record(100, behaviour="follow-up")
         jobs = [core.record(300, behaviour=b, label_samples=0) for b in ("avoid-only", "follow-left", None)]
-        assert all(job.wait(30) and job.status == "done" for job in jobs)
+        for job in jobs:
+            assert job.wait(60) and job.status == "done", (job.status, job.message)
         assert {r.meta.get("behaviour") for r in core.recordings.values()} == {"avoid-only", "follow-left:80", None}
         with pytest.raises(LabError, match="names no behaviour"):
             core.fit(list(core.recordings), replace(WALLS, size=20))

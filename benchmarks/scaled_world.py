@@ -9,7 +9,10 @@ Run: ``.venv/bin/python benchmarks/scaled_world.py`` (about a minute; also the l
    resident memory (the world's own cost is the difference to E1's child);
 2. the median time per step over ``--repeats`` interleaved runs of ``--steps`` steps (the reflex
    controller of bench_sim) in E1 and in the world, and in the world with the plain cast over
-   every segment (``Simulator(world, cell=math.inf)``), with the ratios.
+   every segment (``Simulator(world, cell=math.inf)``), with the ratios;
+3. the same ratio in the compiled closed loop (``app.chunked.run_chunked``, the frozen
+   reflex-only INASY driving, ``--loop-steps`` steps), where Python's per-step cost is gone and
+   the kernels' cost shows.
 
 Goals (issue text): the world steps within 2 x E1's step time; loads, validates and builds its
 coverage grid in <= 2 s and <= 300 MB.
@@ -74,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--plain-steps", type=int, default=200, help="steps of the plain cast (slow)")
+    parser.add_argument("--loop-steps", type=int, default=30000, help="steps of a compiled-loop run")
     args = parser.parse_args(argv)
 
     from sim import Simulator
@@ -108,7 +112,24 @@ def main(argv: list[str] | None = None) -> int:
     ratio = med["limit"] / med["E1"]
     print(f"  limit / E1 = {ratio:.2f} (goal <= 2 -> {'met' if ratio <= 2 else 'NOT met'}); "
           f"plain / indexed = {med['plain'] / med['limit']:.0f}x")
+    loop = {"E1": [], "limit": []}
+    for r in range(args.repeats):
+        for name, sim in (("E1", e1), ("limit", big)):
+            loop[name].append(compiled_seconds(sim, args.loop_steps, r) / args.loop_steps)
+    lmed = {k: statistics.median(v) * 1e6 for k, v in loop.items()}
+    print(f"compiled loop, median of {args.repeats} interleaved runs of {args.loop_steps:,} steps: E1 "
+          f"{lmed['E1']:.2f} us, world at the limit {lmed['limit']:.2f} us a step: ratio {lmed['limit'] / lmed['E1']:.2f}")
     return 0
+
+
+def compiled_seconds(sim, steps: int, seed: int) -> float:
+    from app.chunked import run_chunked
+    from teacher import reflex_only
+
+    sim_rng, ctrl_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    t = time.perf_counter()
+    run_chunked(sim, reflex_only(ctrl_rng), steps, sim_rng, engine="compiled")
+    return time.perf_counter() - t
 
 
 if __name__ == "__main__":

@@ -235,9 +235,9 @@ def fill_grid(segments, frame, grid, counting):
 @njit(cache=True, nogil=True)
 def cast_rays_indexed(ox, oy, angles, max_t, segments, frame, grid, discs, present, out_t, out_kind):
     """:func:`cast_rays` through the segment grid: the same results, testing only the segments
-    of the cells each ray passes through, column by column from the origin, and stopping once
-    the nearest hit lies before the next column."""
-    x0, cell, eps = frame[0], frame[2], frame[3]
+    of the cells each ray passes through, column by column from the origin and cell by cell
+    along each column, stopping once the nearest hit lies before the next cell or column."""
+    x0, y0, cell, eps = frame[0], frame[1], frame[2], frame[3]
     nx, ny = grid[0], grid[1]
     for r in range(angles.shape[0]):
         dx = math.cos(angles[r])
@@ -256,16 +256,23 @@ def cast_rays_indexed(ox, oy, angles, max_t, segments, frame, grid, discs, prese
                 j0, j1 = 0, 0
             else:
                 j0, j1 = row_span(ox, oy, ex, ey, i, frame, ny)
-            for j in range(j0, j1 + 1):
+            for row in range(max(j1 - j0 + 1, 0)):
+                j = j0 + row if dy >= 0.0 else j1 - row
                 c = i * ny + j
                 for n in range(grid[2 + c], grid[3 + c]):
                     t = segment_hit(ox, oy, dx, dy, segments, grid[n], best)
                     if t < best:
                         best = t
                         kind = KIND_SOLID
+                if kind == KIND_SOLID and dy != 0.0:
+                    # the rest of this column lies beyond this row: no nearer hit there
+                    edge = y0 + (j + 1) * cell - eps if dy > 0.0 else y0 + j * cell + eps
+                    if best < (edge - oy) / dy:
+                        break
             if kind == KIND_SOLID and dx != 0.0:
-                edge = x0 + (i + 1) * cell + eps if dx > 0.0 else x0 + i * cell - eps
-                if best < (edge - ox) / dx:       # every later column lies beyond this distance
+                # every later column lies beyond this one: no nearer hit there
+                edge = x0 + (i + 1) * cell - eps if dx > 0.0 else x0 + i * cell + eps
+                if best < (edge - ox) / dx:
                     break
         best, kind = disc_hits(ox, oy, dx, dy, discs, present, best, kind)
         out_t[r] = best

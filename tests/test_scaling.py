@@ -84,7 +84,7 @@ def dense_world():
     return loads_world(json.dumps(squares_world(600, side=18, pitch=40)), "dense.json")
 
 
-@pytest.mark.parametrize("cell", [None, 7.0, 45.0, 400.0])
+@pytest.mark.parametrize("cell", [None, 7.0, 20.0, 45.0, 400.0])   # 20: every edge on a cell boundary
 def test_the_indexed_kernels_equal_the_plain_loops_in_a_dense_world(cell):
     world = dense_world()
     arena = Arena.build(world)
@@ -95,6 +95,8 @@ def test_the_indexed_kernels_equal_the_plain_loops_in_a_dense_world(cell):
     present = np.zeros(0, bool)
     for _ in range(3000):
         ox, oy = rng.uniform(x0 - 5, x1 + 5), rng.uniform(y0 - 5, y1 + 5)   # also just outside
+        if rng.random() < 0.2:                                               # on a cell corner
+            ox, oy = 20.0 * rng.integers(0, x1 // 20), 20.0 * rng.integers(0, y1 // 20)
         angles = rng.uniform(-np.pi, np.pi, 17)
         angles[:4] = [0.0, np.pi / 2, np.pi, -np.pi / 2]                     # axis-parallel rays
         t1, k1, t2, k2 = np.empty(17), np.empty(17, np.int64), np.empty(17), np.empty(17, np.int64)

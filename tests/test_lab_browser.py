@@ -149,6 +149,20 @@ def test_start_here_pipeline_and_place_field_in_a_browser(tmp_path):
             page.wait_for_timeout(1500)
             page.screenshot(path=str(ARTIFACTS / "start-3-place-field.png"))
             assert dash.place.view.handle is not None
+            # a world switch frames the new arena in the browser's own canvas
+            from app.lab.camera import camera_for
+
+            client = next(iter(server.get_clients().values()))
+            core.set_world("E3").result(10)
+
+            def framed():
+                cam = client.camera
+                want, _, _ = camera_for(core.sim.world.bounds, cam.image_width, cam.image_height)
+                return all(abs(a - b) < 1 for a, b in zip(cam.position, want))
+
+            wait_for(framed, what="the browser's camera framing E3")
+            page.wait_for_timeout(1500)
+            page.screenshot(path=str(ARTIFACTS / "start-4-switched-to-E3.png"))
             ctx.close()
     assert lab_threads() == []
 

@@ -38,8 +38,7 @@ class PlaceFieldPanel(Panel):
         return int(self.unit.value) if chosen == "unit" else chosen
 
     def _apply(self, event) -> None:
-        self.lab.show_place_field(self.source()).result(10)
-        self.draw()
+        self.lab.show_place_field(self.source()).result(10)   # drawn by the render thread (it owns the node)
 
     def refresh(self, snap: Snapshot) -> None:
         units = None if snap.units is None else tuple(int(u) for u in snap.units)

@@ -141,3 +141,28 @@ def extend_saturated(turn: np.ndarray, *, to: float, at_least: float = AT_LIMIT,
     hard = np.abs(out) >= at_least
     out[hard] = np.sign(out[hard]) * to
     return out
+
+
+def training_pair(demo, behaviours: Sequence[str], *, scale: float | None = None,
+                  labels: str = "commanded", extend_to: float | None = None,
+                  extend_from: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A demonstration's (inputs, targets) for a readout of ``behaviours`` (``[]``: no context).
+
+    The targets are :func:`training_targets` ``(demo, labels, extend_to, extend_from)``, not
+    extended for a behaviour whose hard turns are not (``Behaviour.extends_hard_turns``: the wall
+    followers); with behaviours the inputs carry the demonstration's context (ContextError if it
+    names none of them).
+    """
+    from app.behaviours import parse_behaviour
+    from app.behaviours.context import DEFAULT_CONTEXT_SCALE, ContextError, context_vector, with_context
+
+    scale = DEFAULT_CONTEXT_SCALE if scale is None else scale
+    if demo.behaviour is not None and not parse_behaviour(demo.behaviour).extends_hard_turns:
+        extend_to = extend_from = None
+    targets = training_targets(demo, labels=labels, extend_to=extend_to, extend_from=extend_from)
+    inputs = np.asarray(demo.inputs, dtype=np.float32)
+    if behaviours:
+        if demo.behaviour is None:
+            raise ContextError(f"{demo.path}: names no behaviour, the readout's are {', '.join(behaviours)}")
+        inputs = with_context(inputs, context_vector(behaviours, demo.behaviour, scale))
+    return inputs, targets

@@ -114,26 +114,3 @@ def behaviours_to_fit(named: Sequence[tuple[str, str | None]], order: Sequence[s
             raise ContextError(f"{path}: names no behaviour, the others demonstrate {', '.join(distinct)} "
                                f"(record it with recna record --behaviour NAME)")
     return distinct
-
-
-def training_pair(demo, behaviours: Sequence[str], *, scale: float = DEFAULT_CONTEXT_SCALE,
-                  labels: str = "commanded", extend_to: float | None = None,
-                  extend_from: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """A demonstration's (inputs, targets) for a readout of ``behaviours`` (``[]``: no context).
-
-    The targets are ``app.recna.training_targets(demo, labels, extend_to, extend_from)``, not
-    extended for a behaviour whose hard turns are not (``Behaviour.extends_hard_turns``: the wall
-    followers); with behaviours the inputs carry the demonstration's context (ContextError if it
-    names none of them).
-    """
-    from app.recna import training_targets
-
-    if demo.behaviour is not None and not parse_behaviour(demo.behaviour).extends_hard_turns:
-        extend_to = extend_from = None
-    targets = training_targets(demo, labels=labels, extend_to=extend_to, extend_from=extend_from)
-    inputs = np.asarray(demo.inputs, dtype=np.float32)
-    if behaviours:
-        if demo.behaviour is None:
-            raise ContextError(f"{demo.path}: names no behaviour, the readout's are {', '.join(behaviours)}")
-        inputs = with_context(inputs, context_vector(behaviours, demo.behaviour, scale))
-    return inputs, targets

@@ -33,9 +33,9 @@ from app.lab.catalogue import Catalogue, LabError, ModelEntry
 from app.lab.jobs import JobRunner
 from app.lab.live import TRAIL_CAP, LearningCurve, LiveRun
 from app.lab.online import LIVE, LiveLearningCommands
-from app.lab.placefield import TURN, PlaceField, cell_size
+from app.lab.placefield import PlaceField, PlaceFieldCommands
 from app.lab.runner import SimRunner
-from app.lab.snapshot import Notices, PlaceView, Snapshot
+from app.lab.snapshot import Notices, Snapshot
 from app.lab.store import LabStore
 from app.lab.work import PRESETS, FitSpec
 from sim import Controller, RobotParams, Simulator
@@ -51,7 +51,7 @@ __all__ = ["INASY", "REFLEX", "PRESETS", "FitSpec", "LabCore", "LabError", "Mode
            "TRAIL_CAP"]
 
 
-class LabCore(BackgroundWork, LiveLearningCommands):
+class LabCore(BackgroundWork, LiveLearningCommands, PlaceFieldCommands):
     """The lab (see the module docstring).
 
     Args:
@@ -371,38 +371,6 @@ class LabCore(BackgroundWork, LiveLearningCommands):
         """
         Simulator(world, self.params)                    # the robot must fit at the start
         return self.catalogue.add_world(world, name)
-
-    # ================================================================ the place field
-    def show_place_field(self, source: int | str | None) -> Future:
-        """Gather a place field of ``source`` (a reservoir unit's index, ``"turn"``, None: off)
-        from the next step on; a new source starts an empty field."""
-        if source is not None and source != TURN and (not isinstance(source, (int, np.integer)) or source < 0):
-            raise LabError(f"a place field shows a reservoir unit (0, 1, ...) or {TURN!r}, got {source!r}")
-        def do():
-            if source is not None and source != TURN:
-                size = getattr(self._driver, "esn", None)
-                if size is not None and int(source) >= size.size:
-                    raise LabError(f"unit {source} is not in this reservoir (units 0..{size.size - 1})")
-            if self.place is None or self.place.source != source:
-                self._new_place_field(None if source is None else source if source == TURN else int(source))
-        return self.call(do)
-
-    def clear_place_field(self) -> Future:
-        return self.call(lambda: self.place.clear() if self.place is not None else None)
-
-    def _new_place_field(self, source) -> None:
-        bounds = self.live.sim.world.bounds
-        self.place = None if source is None else PlaceField(bounds, cell_size(bounds, 2 * self.params.radius), source)
-
-    def place_field(self) -> PlaceView | None:
-        """A copy of the place field being gathered (None when it is off)."""
-        with self._lock:
-            p = self.place
-            if p is None:
-                return None
-            xs, ys = p.centres()
-            return PlaceView(source=p.source, mean=p.mean(), xs=xs, ys=ys, cell=p.cell, samples=p.samples,
-                             driver=self._driver_name, gathering=p.source == TURN or self._units is not None)
 
     # ================================================================ reading
     @property

@@ -10,8 +10,12 @@ For cell (i, j) with visits k = 1..n_ij at which the value was v_k:  mean_ij = (
 from __future__ import annotations
 
 import math
+from concurrent.futures import Future
 
 import numpy as np
+
+from app.lab.catalogue import LabError
+from app.lab.snapshot import PlaceView
 
 CELLS_ALONG = 64            # cells along the arena's longer side
 TURN = "turn"               # the source that maps the readout's turn instead of a unit
@@ -69,3 +73,39 @@ class PlaceField:
         self._sum[:] = 0.0
         self._count[:] = 0
         self.samples = 0
+
+
+class PlaceFieldCommands:
+    """The lab core's place-field commands (a mixin of :class:`app.lab.core.LabCore`: it uses the
+    core's simulation-thread commands, its lock, the driver and the live run)."""
+
+    def show_place_field(self, source: int | str | None) -> Future:
+        """Gather a place field of ``source`` (a reservoir unit's index, ``"turn"``, None: off)
+        from the next step on; a new source starts an empty field."""
+        if source is not None and source != TURN and (not isinstance(source, (int, np.integer)) or source < 0):
+            raise LabError(f"a place field shows a reservoir unit (0, 1, ...) or {TURN!r}, got {source!r}")
+        def do():
+            if source is not None and source != TURN:
+                size = getattr(self._driver, "esn", None)
+                if size is not None and int(source) >= size.size:
+                    raise LabError(f"unit {source} is not in this reservoir (units 0..{size.size - 1})")
+            if self.place is None or self.place.source != source:
+                self._new_place_field(None if source is None else source if source == TURN else int(source))
+        return self.call(do)
+
+    def clear_place_field(self) -> Future:
+        return self.call(lambda: self.place.clear() if self.place is not None else None)
+
+    def _new_place_field(self, source) -> None:
+        bounds = self.live.sim.world.bounds
+        self.place = None if source is None else PlaceField(bounds, cell_size(bounds, 2 * self.params.radius), source)
+
+    def place_field(self) -> PlaceView | None:
+        """A copy of the place field being gathered (None when it is off)."""
+        with self._lock:
+            p = self.place
+            if p is None:
+                return None
+            xs, ys = p.centres()
+            return PlaceView(source=p.source, mean=p.mean(), xs=xs, ys=ys, cell=p.cell, samples=p.samples,
+                             driver=self._driver_name, gathering=p.source == TURN or self._units is not None)

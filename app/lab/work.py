@@ -147,7 +147,8 @@ def fit(job: Job, catalogue: Catalogue, recordings: Sequence[Recording], spec: F
     Recordings of different behaviours make one readout of them all, a context input per
     behaviour (``app.behaviours.context``), as ``recna fit`` does.
     """
-    from app.behaviours.context import DEFAULT_CONTEXT_SCALE, annotate, behaviours_to_fit, training_pair
+    from app.behaviours.context import DEFAULT_CONTEXT_SCALE, annotate, behaviours_to_fit
+    from app.recna import training_pair
     from app.demo import load_demo
 
     demos = [load_demo(rec.path) for rec in recordings]

@@ -68,7 +68,9 @@ def register_loader(format_tag: str, loader: ControllerLoader) -> None:
 
 
 def load_controller(spec: str, *, rng: np.random.Generator) -> Controller:
-    """``"reflex"`` (the reflex-only INASY baseline) or a controller file, loaded frozen.
+    """``"reflex"`` (the reflex-only INASY baseline), an innate behaviour's supervisor
+    (``follow-left:60``, ``follow-right``, ``avoid-only``: ``app.behaviours``) or a controller file,
+    loaded frozen. A file of that name wins over a behaviour's name.
 
     Raises:
         ControllerFileError: unknown spec or file format; the format's own error (e.g.
@@ -78,7 +80,16 @@ def load_controller(spec: str, *, rng: np.random.Generator) -> Controller:
         return reflex_only(rng)
     path = Path(spec)
     if not path.exists():
-        raise ControllerFileError(f"{spec}: no such file (a controller is 'reflex' or a controller .npz file)")
+        from app.behaviours import parse_behaviour, supervisor
+
+        try:
+            innate = parse_behaviour(spec)
+        except ValueError:
+            innate = None
+        if innate is not None and not innate.needs_teacher:
+            return supervisor(innate, rng=rng)
+        raise ControllerFileError(f"{spec}: no such file (a controller is 'reflex', an innate behaviour such as "
+                                  f"follow-left:80, or a controller .npz file)")
     meta = read_meta(path, ControllerFileError)
     tag = meta.get("format")
     loader = LOADERS.get(tag) if isinstance(tag, str) else None

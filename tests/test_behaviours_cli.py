@@ -130,3 +130,11 @@ def test_extended_hard_turns_leave_the_wall_followers_labels_alone(two_walls, tm
     run_json(capsys, "fit", "--demo", str(two_walls / "left.npz"), "--size", "30", "--extend-saturated", "35",
              "--out", extended)
     np.testing.assert_array_equal(ESN.load(plain).W_out, ESN.load(extended).W_out)
+
+
+def test_eval_drives_an_innate_supervisor_by_its_name(capsys):
+    summary = run_json(capsys, "eval", "--world", "E1", "--controller", "follow-right:120", "--behaviour",
+                       "follow-right:120", "--steps", "1500", "--seed", "1")
+    assert summary["behaviour"] == "follow-right:120" and summary["wall_held"] > 0.5
+    assert "an innate behaviour such as follow-left:80" in fails(capsys, "eval", "--world", "E1", "--controller",
+                                                                  "explore", "--steps", "10", "--seed", "1")

@@ -17,6 +17,7 @@ from app.compare import MeanCommand, TeacherShadow
 from app.loop_kernel import DRIVER_INASY, DRIVER_RECNA, run_steps
 from app.recna import RecnaController
 from sim import SimState, Simulator
+from reservoir import ESN
 from sim.step_kernel import CompiledWorld
 from teacher import Inasy
 from teacher.inasy import _DRAWS as TEACHER_DRAWS
@@ -31,6 +32,8 @@ def compiled_supported(sim: Simulator, controller, rng: np.random.Generator, *,
     generators = [rng]
     if type(controller) is RecnaController:
         esn = controller.esn
+        if not isinstance(esn, ESN):
+            return "only a reservoir has a compiled tick (a memoryless readout runs in Python)"
         if esn.dtype != np.float32 or esn.output_dim != 1 or not esn._scalar_output:
             return "the compiled reservoir tick is float32 with one scalar output"
         if controller._n != n:

@@ -277,3 +277,18 @@ def test_context_columns_equal_reference(sims, learned):
     explore, _ = _both(make("explore"), sims["E3"])
     _assert_same_run(*explore)
     assert not np.array_equal(seek[1][1]["turn"], explore[1][1]["turn"])  # the context reaches the reservoir
+
+
+def test_a_model_that_is_not_a_reservoir_runs_the_reference(sims):
+    """RecnaController drives any model with the ESN's step interface (the memoryless readout)."""
+    from app.memoryless import LinearMap
+
+    linear = LinearMap(np.linspace(-1.0, 1.0, 34), 0.5)
+    sim_rng, ctrl_rng = run_generators(2)
+    with pytest.raises(ValueError, match="only a reservoir has a compiled tick"):
+        run_chunked(sims["E1"], RecnaController(linear, rng=ctrl_rng), 100, sim_rng, engine="compiled")
+    runs = []
+    for engine in ("auto", "reference"):
+        sim_rng, ctrl_rng = run_generators(2)
+        runs.append(_gather(sims["E1"], RecnaController(linear, rng=ctrl_rng), 500, sim_rng, engine=engine))
+    _assert_same_run(*runs)

@@ -11,8 +11,8 @@ from its sensor noise: one fed noise-free sensings, and the mean of ``--twins`` 
 ones. Prints the last ``--window`` steps before each collision, and over the steps near a wall
 the slope of the student's turn (and of each twin's) against the teacher's mean.
 
-    .venv/bin/python docs/studies/student_collisions.py --teacher docs/reproduce/teacher_E1.npz \\
-        --demo docs/reproduce/demo_E1.npz --index 9 --seed 2119
+    .venv/bin/python docs/studies/student_collisions.py --teacher docs/reproduce/lab/teacher_E1.npz \\
+        --demo docs/reproduce/lab/demo_E1.npz --index 9 --seed 2119
 
 ``--index`` k with ``--seed`` 2110 + k is network k's 10k-step E1 test in ``recna reproduce``;
 in E3 (``--world E3 --steps 100000``, the E3 teacher and demonstration) every network's test has

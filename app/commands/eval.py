@@ -53,8 +53,6 @@ def run(args: argparse.Namespace) -> int:
     sim = Simulator(world, RobotParams())
     sim_rng, ctrl_rng = run_generators(args.seed)
     controller = load_controller(args.controller, rng=ctrl_rng)
-    if getattr(controller, "learning", False):
-        controller.learning = False
     watchers = []
     behaviour = check_option("--behaviour", parse_behaviour, args.behaviour) if args.behaviour else None
     if getattr(controller, "behaviours", None):
@@ -70,8 +68,6 @@ def run(args: argparse.Namespace) -> int:
     shadow = None
     if args.compare_teacher:
         teacher = load_controller(args.compare_teacher, rng=np.random.default_rng(np.random.SeedSequence(args.seed).spawn(3)[2]))
-        if getattr(teacher, "learning", False):
-            teacher.learning = False
         mean = None
         if args.label_samples:
             mean = check_option("--label-samples", MeanCommand, teacher, sim, args.label_samples,

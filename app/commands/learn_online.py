@@ -81,8 +81,6 @@ def run(args: argparse.Namespace) -> int:
     sim = Simulator(world, RobotParams())
     sim_rng, ctrl_rng = run_generators(args.seed)
     teacher = load_controller(args.teacher, rng=ctrl_rng)
-    if getattr(teacher, "learning", False):
-        teacher.learning = False
     mean = None
     if args.label_samples:
         mean = check_option("--label-samples", MeanCommand, teacher, sim, args.label_samples,

@@ -10,6 +10,7 @@ its kin) reached the callbacks' guard, and no thread died of an exception.
 
 from __future__ import annotations
 
+import math
 import random
 import threading
 import time
@@ -116,9 +117,11 @@ def test_five_tabs_clicking_at_random_for_30_seconds(tmp_path):
             assert sum(counts.values()) > 200 and len(counts) == len(actions), counts
             if dash.editor.active:
                 dash.editor.discard.value = True
+            # a tab may have left the lab paused or at a slow pace, which the pipeline's learning honours
+            core.play().result(10)
+            core.set_speed(math.inf).result(10)
             for job in core.jobs.jobs():
                 assert job.wait(120), f"{job.label} still running"
-            core.play().result(10)
             wait_for(lambda: all(f.done() for f in futures), timeout=30, what="every future resolved")
             assert fits_seen >= 1, "fits ran while the tabs clicked"
             # alive: it steps, the view draws, the catalogue is sound

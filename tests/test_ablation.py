@@ -68,6 +68,25 @@ def test_study_ablation_quick_writes_the_table_with_intervals(tmp_path, capsys):
     assert sorted(p.name for p in (out / "runs" / "jobs").iterdir()) == stored
     assert again["paper"]["metrics"] == rows["paper"]["metrics"] and again["lab"]["seeds"] == 2
     assert again["paper+drift"]["seeds"] == 1 and again["paper+drift"]["metrics"]["E1 coverage"]["low"] is None
+    # the ledger: each launch's time and new jobs, and the table's time is their sum
+    ledger = json.loads((out / "runs" / "launches.json").read_text())
+    assert [launch["new_jobs"] for launch in ledger] == [table["jobs"] + 6, 0]      # 2 seeds x 3 teachers
+    rerun = json.loads((out / "ablation.json").read_text())
+    assert rerun["total_seconds"] == round(sum(launch["seconds"] for launch in ledger), 1) >= rerun["seconds"]
+    assert "over the 2 launches into this folder" in (out / "ablation.md").read_text()
+    assert "in one launch" in report
+
+
+def test_study_ablation_refuses_a_bad_ledger_in_one_line(tmp_path, capsys):
+    from app.experiments.ablation import LedgerError, record_launch
+
+    ledger = tmp_path / "launches.json"
+    assert record_launch(ledger, seconds=1.5)[0]["seconds"] == 1.5
+    assert [x["seconds"] for x in record_launch(ledger, seconds=2.0)] == [1.5, 2.0]
+    ledger.write_text('{"seconds": 1}')
+    with pytest.raises(LedgerError, match="launches.json: not a list of launches"):
+        record_launch(ledger, seconds=1.0)
+    assert ledger.read_text() == '{"seconds": 1}'                  # left as it was
 
 
 @pytest.mark.parametrize("argv, needle", [

@@ -34,7 +34,11 @@ from app.experiments.plan import FULL
 from app.experiments.prepare import teach_and_record
 from app.experiments.roles import ROLES, role_seed
 from app.experiments.trials import drive_trial, fit_and_test
+from worlds.bounded import loads_json, read_regular
+from worlds.errors import BadFileError
 from worlds.fileio import atomic_write_bytes
+
+MAX_LEDGER_BYTES = 4 << 20
 
 CONFIGS = ("RECNA1", "RECNA2", "RECNA3")
 VARIANTS: tuple[str, ...] = ("paper", "lab", *(f"paper+{c.name}" for c in CHANGES),
@@ -116,18 +120,20 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     runs_of = {v: list(seeds) if v in ("paper", "lab") else list(seeds[:limit]) for v in variants}
     prep_jobs = {}
     prep_cache = JobCache(out / "runs" / "teachers")
+    # what a teacher and its demonstrations depend on: more networks or longer tests reuse them
+    teaching = {name: getattr(plan, name) for name in ("learn_e1_steps", "learn_e3_steps", "demo_steps", "label_samples")}
     for root in seeds:
         folder = out / "runs" / f"seed_{root}"
         for key, world, escape in (("E1", "E1", 0.0), ("E3 paper", "E3", 0.0), ("E3 lab", "E3", 1.0)):
             sub = folder / key.replace(" ", "_")
             sub.mkdir(parents=True, exist_ok=True)
-            prep_jobs[root, key] = prep_cache.get(f"{root} {key} {plan}") or executor.submit(
+            prep_jobs[root, key] = prep_cache.get(f"{root} {key} {teaching}") or executor.submit(
                 teach_and_record, world, learn_steps=getattr(plan, f"learn_{world.lower()}_steps"),
                 demo_steps=plan.demo_steps, seed=role_seed(root, f"learn {world}", 0),
                 demo_seed=role_seed(root, f"demo {world}", 0), out_dir=str(sub), label_samples=plan.label_samples,
                 teacher_params={"escape_side_after_capture": escape},
                 second_demo_seed=role_seed(root, "second demo E1", 0) if world == "E1" else None)
-    prep = _collect(prep_jobs, "teachers", tell, prep_cache, name=lambda k: f"{k[0]} {k[1]} {plan}")
+    prep = _collect(prep_jobs, "teachers", tell, prep_cache, name=lambda k: f"{k[0]} {k[1]} {teaching}")
     jobs: dict[str, Future] = {}
     cache = JobCache(out / "runs" / "jobs")
 
@@ -149,7 +155,12 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     table = summarise(plan, variants, runs_of, per_seed, seeds)
     table["seconds"] = round(time.perf_counter() - started, 1)
     table["jobs"] = len(jobs)
+    table["new_jobs"] = cache.stored
+    table["new_teachers"] = prep_cache.stored
     table["command"] = command
+    table["launches"] = record_launch(out / "runs" / "launches.json", command=command, seconds=table["seconds"],
+                                      jobs=len(jobs), new_jobs=cache.stored + prep_cache.stored)
+    table["total_seconds"] = round(sum(launch["seconds"] for launch in table["launches"]), 1)
     atomic_write_bytes(out / "ablation.json", (json.dumps(table, indent=2) + "\n").encode())
     from app.experiments.ablation_report import render
 
@@ -183,6 +194,27 @@ def _strip_arrays(value):
     return value.item() if isinstance(value, np.generic) else value
 
 
+class LedgerError(BadFileError):
+    """``runs/launches.json`` of an ablation folder is not a launch ledger."""
+
+
+def record_launch(path: Path, **launch: Any) -> list[dict[str, Any]]:
+    """Append one launch (its command, wall seconds, jobs and new jobs) to the folder's ledger
+    and return every launch recorded there, so the table states the time all its jobs took even
+    when they ran over several launches (more seeds, an interruption)."""
+    launches: list = []
+    if path.exists():
+        fail = lambda problem: LedgerError(f"{path}: {problem}")   # noqa: E731
+        launches = loads_json(read_regular(path, MAX_LEDGER_BYTES, fail).decode("utf-8", "replace"), fail)
+        if not isinstance(launches, list) or not all(isinstance(x, dict) and isinstance(x.get("seconds"), (int, float))
+                                                     for x in launches):
+            raise fail("not a list of launches with their seconds")
+    launches.append({"finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **launch})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(path, (json.dumps(launches, indent=1) + "\n").encode())
+    return launches
+
+
 class JobCache:
     """Finished jobs' results as JSON files named by a hash of the job (its function and every
     argument), so a rerun into the same folder (more root seeds, more variants, or after an
@@ -190,6 +222,7 @@ class JobCache:
 
     def __init__(self, folder: Path):
         self.folder = folder
+        self.stored = 0         # results this instance wrote (jobs run, not found)
 
     def _path(self, key: str) -> Path:
         return self.folder / (hashlib.sha256(key.encode()).hexdigest()[:32] + ".json")
@@ -214,6 +247,7 @@ class JobCache:
             return
         self.folder.mkdir(parents=True, exist_ok=True)
         atomic_write_bytes(path, json.dumps({"key": key, "result": result}).encode())
+        self.stored += 1
 
 
 def _inasy_jobs(submit, plan: AblationPlan, root: int, prep: dict) -> dict[str, list[str]]:

@@ -38,12 +38,21 @@ def _table(rows: list[dict], names: tuple[str, ...], source: str, first: str = "
     return lines
 
 
+def _time(table: dict[str, Any]) -> str:
+    """The wall time of every launch into the folder (runs/launches.json), this one's apart."""
+    launches = table.get("launches") or [{"seconds": table["seconds"]}]
+    if len(launches) == 1:
+        return f"{table['seconds']} s of wall time in one launch"
+    return (f"{table['total_seconds']} s of wall time over the {len(launches)} launches into this folder "
+            f"(runs/launches.json; this last one {table['seconds']} s, {table.get('new_jobs', 0)} new jobs)")
+
+
 def render(table: dict[str, Any]) -> str:
     rows = table["variants"]
     plan = table["plan"]
     lines = ["# What each of the lab's changes buys: the ablation", "",
              *([f"Made by `{table['command']}`.", ""] if table.get("command") else []),
-             f"Root seeds {', '.join(map(str, table['seeds']))}; {table['seconds']} s of wall time; {table['jobs']} distinct "
+             f"Root seeds {', '.join(map(str, table['seeds']))}; {_time(table)}; {table['jobs']} distinct "
              "jobs (finished ones are kept in runs/jobs, so a rerun into the same folder runs only what is new). "
              f"Per root seed: INASY learns {plan['learn_e1_steps']} steps in E1 and {plan['learn_e3_steps']} in E3, "
              f"demonstrations of {plan['demo_steps']} steps; {plan['networks']} networks per configuration tested "

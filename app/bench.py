@@ -62,8 +62,8 @@ def _trained_esn(size: int, preset: str, demo_inputs: np.ndarray, demo_turns: np
 
 def _frozen_turns(sim: Simulator, steps: int, seed: int) -> np.ndarray:
     """The turns a frozen INASY commands over ``steps`` steps (simulator seed ``seed``)."""
-    teacher = Inasy(rng=np.random.default_rng(seed + 1), learning=False)
-    return run_episode(sim, teacher, steps, np.random.default_rng(seed), record=True).turns
+    sim_rng, teacher_rng = run_generators(seed)
+    return run_episode(sim, Inasy(rng=teacher_rng, learning=False), steps, sim_rng, record=True).turns
 
 
 def _teacher_demo(sim: Simulator, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -124,8 +124,8 @@ def _replay(sim: Simulator, turns: np.ndarray, seed: int) -> Callable[[int], Non
 
 def _teacher_run(sim: Simulator, seed: int, *, learning: bool) -> Callable[[int], None]:
     def loop(n: int) -> None:
-        rng = np.random.default_rng(seed)
-        teacher = Inasy(rng=np.random.default_rng(seed + 1), learning=learning)
+        rng, teacher_rng = run_generators(seed)
+        teacher = Inasy(rng=teacher_rng, learning=learning)
         state, obs = sim.reset(rng)
         events = NO_EVENTS
         for _ in range(n):

@@ -218,9 +218,11 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
 
 
 def label_generator(seed: int) -> np.random.Generator:
-    """The generator of the resensings behind noise-averaged labels in a run of ``seed``: its
-    seed's fourth child (``run_generators`` are the first two, a driver's the third)."""
-    return np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
+    """The generator of the resensings behind noise-averaged labels in a run of ``seed``
+    (its ``"labels"`` stream, ``app.episode.RUN_STREAMS``)."""
+    from app.episode import run_stream
+
+    return run_stream(seed, "labels")
 
 
 def load_demo(path: str | os.PathLike) -> Demo:

@@ -77,3 +77,18 @@ def test_runs_under_root_seeds_1_and_2_share_no_file_content(tmp_path):
     assert len(files[1]) == len(files[2]) >= 6         # teachers, demonstrations, the second demonstration
     for a, b in itertools.product(files[1].values(), files[2].values()):
         assert a != b
+
+
+def test_a_runs_streams_are_its_seeds_named_children_and_differ():
+    from app.episode import RUN_STREAMS, run_generators, run_stream
+
+    assert sorted(RUN_STREAMS.values()) == list(range(len(RUN_STREAMS)))
+    children = np.random.SeedSequence(42).spawn(len(RUN_STREAMS))
+    for name, k in RUN_STREAMS.items():     # the child a run of seed 42 has always used for that role
+        assert run_stream(42, name).integers(0, 2**62, 4).tolist() == np.random.default_rng(children[k]).integers(0, 2**62, 4).tolist()
+    draws = {name: tuple(run_stream(42, name).integers(0, 2**62, 4)) for name in RUN_STREAMS}
+    assert len(set(draws.values())) == len(RUN_STREAMS)
+    sim_rng, ctrl_rng = run_generators(42)
+    assert tuple(sim_rng.integers(0, 2**62, 4)) == draws["simulator"] and tuple(ctrl_rng.integers(0, 2**62, 4)) == draws["controller"]
+    with pytest.raises(KeyError, match="unknown run stream 'teacher'"):
+        run_stream(42, "teacher")

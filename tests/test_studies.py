@@ -35,6 +35,8 @@ def test_corner_diagnosis_runs(tmp_path, capsys):
     made = teach_and_record("E1", learn_steps=500, demo_steps=400, seed=1, demo_seed=2, out_dir=str(tmp_path),
                             label_samples=2)
     load("student_collisions").main(["--teacher", made["teacher"], "--demo", made["demo"], "--setting", '{"size": 40}',
-                            "--steps", "300", "--samples", "2", "--twins", "1"])
-    assert "E1 test seed 2110:" in capsys.readouterr().out
+                            "--steps", "300", "--samples", "2", "--twins", "1", "--root", "7", "--index", "1"])
+    from app.experiments.roles import role_seed
+
+    assert f"network 1, E1 test seed {role_seed(7, 'test E1', 1)}:" in capsys.readouterr().out
 

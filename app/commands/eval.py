@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
 
 from app.behaviours import parse_behaviour
 from app.behaviours.context import ContextError
@@ -14,7 +13,7 @@ from app.compare import MeanCommand, TeacherShadow, reappearance_delays
 from app.controllers import ControllerFileError, load_controller
 from app.demo import label_generator
 from app.chunked import run_chunked
-from app.episode import run_generators
+from app.episode import run_generators, run_stream
 from app.errors import UsageError, check_option
 from app.output import emit, progress
 from sim import RobotParams, Simulator
@@ -67,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         watchers.append(probe)
     shadow = None
     if args.compare_teacher:
-        teacher = load_controller(args.compare_teacher, rng=np.random.default_rng(np.random.SeedSequence(args.seed).spawn(3)[2]))
+        teacher = load_controller(args.compare_teacher, rng=run_stream(args.seed, "shadow"))
         mean = None
         if args.label_samples:
             mean = check_option("--label-samples", MeanCommand, teacher, sim, args.label_samples,

@@ -12,7 +12,7 @@ from app.commands.teach import non_negative_int, positive_int, seed_int
 from app.compare import check_can_average
 from app.controllers import BUILTIN_SPECS, ControllerFileError, load_controller
 from app.demo import DemoFileError, describe, label_generator, load_demo, record_demo
-from app.episode import run_generators
+from app.episode import run_generators, run_stream
 from app.errors import UsageError, check_option
 from app.output import emit, progress
 from sim import RobotParams, Simulator
@@ -49,9 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def driver_generator(seed: int) -> np.random.Generator:
-    """The driver's generator: the third child of the run's seed (the first two are the
-    simulator's and the teacher's, ``run_generators``)."""
-    return np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
+    """The driver's generator: the run's ``"driver"`` stream (``app.episode.RUN_STREAMS``)."""
+    return run_stream(seed, "driver")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -14,7 +14,7 @@ import numpy as np
 from app.compare import TeacherShadow
 from app.controllers import load_controller
 from app.chunked import run_chunked
-from app.episode import run_generators
+from app.episode import run_generators, run_stream
 from reservoir import ESN, ESNConfig
 from sim import Simulator
 from worlds import load_world
@@ -91,8 +91,8 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
     activations of that many randomly chosen reservoir units; with ``decode_target`` (a
     reservoir controller) the held-out accuracy of a linear "target in view" decoder from its
     states and from its inputs (``app.experiments.decoder``). Generators: the run's simulator and
-    controller streams (``run_generators(seed)``), the shadow teacher's and the probe's choice are
-    the 5th and 6th children of ``SeedSequence(seed)``.
+    controller streams (``run_generators(seed)``), the shadow teacher's and the probe's choice its
+    ``"shadow"`` and ``"probe"`` streams (``app.episode.RUN_STREAMS``).
     """
     sim = Simulator(load_world(world))
     sim_rng, ctrl_rng = run_generators(seed)
@@ -103,11 +103,11 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
         ctrl.drift_std_deg = drift_std
     shadow = None
     if teacher_for_comparison:
-        shadow = TeacherShadow(load_controller(teacher_for_comparison, rng=_child(seed, 4)), steps)
+        shadow = TeacherShadow(load_controller(teacher_for_comparison, rng=run_stream(seed, "shadow")), steps)
     units = traces = decoder = None
     probed = None   # the units run_chunked records: the probe's, or all of them for the decoder
     if probe_units and hasattr(ctrl, "esn"):
-        units = np.sort(_child(seed, 5).choice(ctrl.esn.size, probe_units, replace=False))
+        units = np.sort(run_stream(seed, "probe").choice(ctrl.esn.size, probe_units, replace=False))
         traces = np.empty((steps, len(units)), dtype=np.float32)
         probed = units
     if decode_target and getattr(getattr(ctrl, "esn", None), "size", 0):
@@ -139,11 +139,6 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
     if decoder is not None:
         out["target_decoder"] = decoder.report()
     return out
-
-
-def _child(seed: int, k: int) -> np.random.Generator:
-    """A generator on the ``k``-th child of ``SeedSequence(seed)`` (``spawn(n)[k]`` for any n > k)."""
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
 
 
 def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,

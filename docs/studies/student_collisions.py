@@ -12,11 +12,14 @@ ones. Prints the last ``--window`` steps before each collision, and over the ste
 the slope of the student's turn (and of each twin's) against the teacher's mean.
 
     .venv/bin/python docs/studies/student_collisions.py --teacher docs/reproduce/lab/teacher_E1.npz \\
-        --demo docs/reproduce/lab/demo_E1.npz --index 9 --seed 2119
+        --demo docs/reproduce/lab/demo_E1.npz --root 2009 --index 9
 
-``--index`` k with ``--seed`` 2110 + k is network k's 10k-step E1 test in ``recna reproduce``;
-in E3 (``--world E3 --steps 100000``, the E3 teacher and demonstration) every network's test has
-``--seed 2109``.
+``--root R --index k`` takes network k and its test from ``recna reproduce``'s run under root
+seed R: the network seed is R's ``networks E1`` role (``networks E3`` with ``--world E3``) and
+the test seed its ``test E1`` role with key k (``test E3``; ``app/experiments/roles.py``); for
+E3 give ``--steps 100000`` and the E3 teacher and demonstration. Within the test, the student
+and simulator use the run's own streams (``app.episode.run_generators``), the shadow teacher its
+``shadow`` stream; the script's other streams are named children of the test seed (``STREAMS``).
 """
 
 from __future__ import annotations
@@ -30,6 +33,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
+#: The script's own random streams, children ``SeedSequence(test seed, spawn_key=(k,))`` beside
+#: ``app.episode.RUN_STREAMS`` (whose numbers are below 10).
+STREAMS = {"teacher mean": 10, "twin sensings": 11, "fresh teacher": 12}
+
 
 
 def main(argv=None) -> None:
@@ -37,10 +44,11 @@ def main(argv=None) -> None:
     ap.add_argument("--teacher", required=True, help="the frozen teacher (recna teach / reproduce)")
     ap.add_argument("--demo", required=True, help="its demonstration, with noise-averaged labels for mean fits")
     ap.add_argument("--setting", default="{}", help="a JSON dict on top of the recna reproduce RECNA1 setting")
-    ap.add_argument("--net-seed", type=int, default=2009, help="the networks' seed (recna reproduce: its root seed)")
+    ap.add_argument("--root", type=int, help="take --net-seed and --seed from recna reproduce's run under this root seed")
+    ap.add_argument("--net-seed", type=int, default=0, help="the networks' seed")
     ap.add_argument("--index", type=int, default=0, help="the network's index")
     ap.add_argument("--world", default="E1", help="E1..E4 or a world file (default E1)")
-    ap.add_argument("--seed", type=int, default=2110, help="the test's seed")
+    ap.add_argument("--seed", type=int, default=0, help="the test's seed")
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--samples", type=int, default=64, help="sensings per mean command")
     ap.add_argument("--twins", type=int, default=8, help="re-sensed twins averaged")
@@ -51,30 +59,40 @@ def main(argv=None) -> None:
 
     from app.compare import MeanCommand, TeacherShadow
     from app.controllers import load_controller
-    from app.episode import run_episode, run_generators
+    from app.episode import run_episode, run_generators, run_stream
+    from app.experiments.roles import role_seed
     from app.experiments.plan import FULL
     from app.experiments.trials import fit_model
     from sim import NO_EVENTS, Simulator
     from worlds import load_world
 
-    model = str(Path(tempfile.mkdtemp()) / "model.npz")
+    if args.root is not None:
+        if args.world not in ("E1", "E3"):
+            ap.error("--root takes the networks and tests of E1 or E3")
+        args.net_seed = role_seed(args.root, f"networks {args.world}", 0)
+        args.seed = role_seed(args.root, f"test {args.world}", args.index)
+
+    def stream(name: str):
+        return np.random.default_rng(np.random.SeedSequence(args.seed, spawn_key=(STREAMS[name],)))
+
     reproduce = {"config": "RECNA1", "input_scaling": FULL.input_scaling, "labels": "mean",
                  "extend_saturated": FULL.extend_saturated, "extend_from": FULL.extend_from}
-    fit_model(args.demo, {**reproduce, **json.loads(args.setting)}, seed=args.net_seed, index=args.index,
-              out_path=model)
+    sim_rng, ctrl_rng = run_generators(args.seed)
+    with tempfile.TemporaryDirectory(prefix="recna-collisions-") as folder:
+        model = str(Path(folder) / "model.npz")
+        fit_model(args.demo, {**reproduce, **json.loads(args.setting)}, seed=args.net_seed, index=args.index,
+                  out_path=model)
+        student = load_controller(model, rng=ctrl_rng)
+        twins = [load_controller(model, rng=np.random.default_rng(0)) for _ in range(args.twins + 1)]
     world = load_world(args.world)
     sim = Simulator(world)
     noise_free = Simulator(world, replace(sim.params, noise_std=0.0))
-    sim_rng, ctrl_rng = run_generators(args.seed)
-    student = load_controller(model, rng=ctrl_rng)
-    teacher = load_controller(args.teacher, rng=np.random.default_rng(args.seed + 1))
-    shadow = TeacherShadow(teacher, args.steps, mean=MeanCommand(teacher, sim, args.samples,
-                                                                 np.random.default_rng(args.seed + 2)))
-    fresh = load_controller(args.teacher, rng=np.random.default_rng(args.seed + 4))
-    twins = [load_controller(model, rng=np.random.default_rng(0)) for _ in range(args.twins + 1)]
+    teacher = load_controller(args.teacher, rng=run_stream(args.seed, "shadow"))
+    shadow = TeacherShadow(teacher, args.steps, mean=MeanCommand(teacher, sim, args.samples, stream("teacher mean")))
+    fresh = load_controller(args.teacher, rng=stream("fresh teacher"))
     for twin in twins:
         twin.reset()
-    sense_rng = np.random.default_rng(args.seed + 3)
+    sense_rng = stream("twin sensings")
     rows = np.empty((args.steps, 8))
     previous = [NO_EVENTS]
 

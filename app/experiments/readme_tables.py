@@ -1,0 +1,159 @@
+"""The README's result tables, made from the committed study outputs so they cannot drift apart.
+
+The README holds each table between ``<!-- table: NAME -->`` and ``<!-- /table -->``; this module
+renders every ``NAME`` in :data:`TABLES` from ``docs/ablation/ablation.json`` and
+``docs/reproduce/results.json`` with the cell format of ``ablation.md``. ``tests/test_docs_agree.py``
+checks that the README's blocks are exactly these; after a new study run,
+
+    python -m app.experiments.readme_tables README.md
+
+rewrites the blocks in place (atomically) and reports which changed.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+from typing import Any, Callable
+
+from app.experiments.ablation_report import _digits, cell
+from worlds.fileio import atomic_write_bytes
+
+ROOT = Path(__file__).resolve().parents[2]
+ABLATION = ROOT / "docs" / "ablation" / "ablation.json"
+REPRODUCE = ROOT / "docs" / "reproduce" / "results.json"
+BLOCK = re.compile(r"(<!-- table: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /table -->)", re.S)
+
+STUDENT = ("E1 collisions per 10k", "E2 collisions per 10k", "E3 captures per 100k", "E3 collisions per 100k",
+           "E1 roughness (deg/step)", "E2 coverage", "NMSE in-sample (targets fitted)",
+           "NMSE held out (second demo's commands)")
+TEACHER = ("E1 INASY collisions per 10k", "E2 INASY collisions per 10k", "E3 INASY captures per 100k",
+           "E3 INASY collisions per 100k", "E1 INASY roughness (deg/step)")
+HEADERS = ("E1 collisions / 10k", "E2 collisions / 10k", "E3 captures / 100k", "E3 collisions / 100k",
+           "E1 roughness (deg/step)", "E2 coverage", "NMSE in-sample", "NMSE held out")
+CHANGES = ("E1 collisions per 10k", "E2 collisions per 10k", "E3 captures per 100k", "E3 collisions per 100k",
+           "E1 roughness (deg/step)", "E1 coverage", "E2 coverage", "NMSE held out (second demo's commands)")
+TIMESCALES = ("timescales: E2 collisions RECNA1 - RECNA2", "timescales: E2 collisions RECNA2 - RECNA3",
+              "timescales: NMSE in-sample RECNA1 - RECNA2", "timescales: NMSE in-sample RECNA2 - RECNA3")
+
+
+def _row(first: str, seeds: Any, cells: list[str]) -> str:
+    return f"| {first} | {seeds} | " + " | ".join(cells) + " |"
+
+
+def _head(first: str, headers: tuple[str, ...]) -> list[str]:
+    return [f"| {first} | seeds | " + " | ".join(headers) + " |", "|---|---|" + "---|" * len(headers)]
+
+
+def _variants(ablation: dict) -> dict[str, dict]:
+    return {row["name"]: row for row in ablation["variants"]}
+
+
+def methods_table(ablation: dict) -> list[str]:
+    """The paper's method and the lab's (RECNA1 students), and INASY under the same tests."""
+    rows = _variants(ablation)
+    lines = _head("", HEADERS)
+    for name, label in (("paper", "paper's method, RECNA1"), ("lab", "lab's method, RECNA1")):
+        m = rows[name]["metrics"]
+        lines.append(_row(label, rows[name]["seeds"], [cell(m[k], _digits(k)) for k in STUDENT]))
+    for name, label in (("paper", "INASY, the paper's teachers"), ("lab", "INASY, the lab's teachers")):
+        m = rows[name]["metrics"]
+        lines.append(_row(label, rows[name]["seeds"], [cell(m[k], _digits(k)) for k in TEACHER] + ["-"] * 3))
+    return lines
+
+
+def timescales_table(ablation: dict) -> list[str]:
+    """The paired timescale test: E2 collisions of RECNA1 / 2 / 3 and the paired differences."""
+    rows = _variants(ablation)
+    lines = _head("", ("E2 collisions / 10k RECNA1 / RECNA2 / RECNA3", "RECNA1 - RECNA2", "RECNA2 - RECNA3",
+                       "NMSE in-sample RECNA1 - RECNA2", "RECNA2 - RECNA3"))
+    for name in ("paper", "lab"):
+        m = rows[name]["metrics"]
+        means = " / ".join(f"{m[k]['mean']:.1f}" for k in ("E2 collisions per 10k", "E2 collisions per 10k, RECNA2",
+                                                            "E2 collisions per 10k, RECNA3"))
+        lines.append(_row(name, rows[name]["seeds"], [means] + [cell(m[k], _digits(k)) for k in TIMESCALES]))
+    return lines
+
+
+def changes_table(ablation: dict) -> list[str]:
+    """Every variant minus its base method, paired by root seed."""
+    lines = _head("change", tuple(h for h in ("E1 collisions / 10k", "E2 collisions / 10k", "E3 captures / 100k",
+                                               "E3 collisions / 100k", "E1 roughness", "E1 coverage", "E2 coverage",
+                                               "NMSE held out")))
+    for row in ablation["variants"]:
+        if "against" in row:
+            d = row["differences"]
+            lines.append(_row(f"{row['name']} - {row['against']}", row["seeds"], [cell(d[k], _digits(k)) for k in CHANGES]))
+    return lines
+
+
+def claims_table(results: dict) -> list[str]:
+    """Each claim of ``recna reproduce``'s run: what each method measured, and whether it held."""
+    methods = results["methods"]
+    claims: dict[str, dict[str, dict]] = {}
+    for method in ("paper", "lab"):
+        for claim in methods[method]["claims"]:
+            claims.setdefault(claim["claim"], {})[method] = claim
+    lines = ["| claim | the paper | paper's method here | lab's method here |", "|---|---|---|---|"]
+
+    def said(claim: dict | None) -> str:
+        if claim is None:
+            return "-"
+        return f"{claim['measured']}: {'held' if claim['held'] else '**not held**'}"
+
+    for text, by in claims.items():
+        paper_value = (by.get("paper") or by.get("lab"))["paper"]
+        lines.append(f"| {text} | {paper_value} | {said(by.get('paper'))} | {said(by.get('lab'))} |")
+    held = {m: sum(c["held"] for c in methods[m]["claims"]) for m in ("paper", "lab")}
+    total = {m: len(methods[m]["claims"]) for m in ("paper", "lab")}
+    lines.append(f"| claims held | | {held['paper']} of {total['paper']} | {held['lab']} of {total['lab']} |")
+    return lines
+
+
+TABLES: dict[str, tuple[Path, Callable[[dict], list[str]]]] = {
+    "ablation-methods": (ABLATION, methods_table),
+    "ablation-timescales": (ABLATION, timescales_table),
+    "ablation-changes": (ABLATION, changes_table),
+    "reproduce-claims": (REPRODUCE, claims_table),
+}
+
+
+def render(name: str) -> str:
+    """Table ``name`` as the README holds it (its lines, each ending in a newline)."""
+    source, make = TABLES[name]
+    return "\n".join(make(json.loads(source.read_text()))) + "\n"
+
+
+def blocks(text: str) -> dict[str, str]:
+    """The README's table blocks: name -> body."""
+    return {m["name"]: m["body"] for m in BLOCK.finditer(text)}
+
+
+def rewrite(text: str) -> str:
+    """``text`` with every known block replaced by its rendering (unknown names are an error)."""
+    def fill(m: re.Match) -> str:
+        if m["name"] not in TABLES:
+            raise KeyError(f"unknown README table {m['name']!r}; known: {', '.join(TABLES)}")
+        return m.group(1) + render(m["name"]) + m.group(4)
+
+    return BLOCK.sub(fill, text)
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 1:
+        print("usage: python -m app.experiments.readme_tables README.md", file=sys.stderr)
+        return 2
+    path = Path(argv[0])
+    text = path.read_text()
+    new = rewrite(text)
+    changed = [name for name, body in blocks(new).items() if blocks(text).get(name) != body]
+    if new != text:
+        atomic_write_bytes(path, new.encode())
+    print(f"{path}: " + (f"rewrote {', '.join(changed)}" if changed else "every table already up to date"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))

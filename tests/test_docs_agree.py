@@ -1,0 +1,62 @@
+"""The committed study outputs agree with each other and with the README.
+
+``docs/ablation`` and ``docs/reproduce`` are one run each: their reports must be what their
+JSON renders to, and the README's result tables must be what those JSON files render to
+(``app.experiments.readme_tables``), so a rerun that changes a number fails here until the
+README is rewritten from it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from app.experiments import readme_tables
+from app.experiments.ablation_report import render as render_ablation
+from app.experiments.side_by_side import render as render_side_by_side
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def test_ablation_report_is_what_its_json_renders_to():
+    table = json.loads(readme_tables.ABLATION.read_text())
+    assert (ROOT / "docs" / "ablation" / "ablation.md").read_text() == render_ablation(table) + "\n"
+
+
+def test_reproduce_report_is_what_its_json_renders_to():
+    combined = json.loads(readme_tables.REPRODUCE.read_text())
+    assert (ROOT / "docs" / "reproduce" / "report.md").read_text() == render_side_by_side(combined) + "\n"
+
+
+@pytest.mark.parametrize("name", sorted(readme_tables.TABLES))
+def test_readme_table_is_rendered_from_the_committed_run(name):
+    found = readme_tables.blocks(README)
+    assert name in found, f"README.md has no <!-- table: {name} --> block"
+    assert README.count(f"<!-- table: {name} -->") == 1
+    assert found[name] == readme_tables.render(name), (
+        f"README.md's {name} table differs from the committed run: python -m app.experiments.readme_tables README.md")
+
+
+def test_rewrite_replaces_only_the_blocks(tmp_path):
+    text = "intro\n<!-- table: ablation-changes -->\nold\n<!-- /table -->\nafter\n"
+    new = readme_tables.rewrite(text)
+    assert new.startswith("intro\n<!-- table: ablation-changes -->\n| change | seeds |") and new.endswith("<!-- /table -->\nafter\n")
+    assert readme_tables.rewrite(new) == new
+    with pytest.raises(KeyError, match="unknown README table 'nope'"):
+        readme_tables.rewrite("<!-- table: nope -->\nx\n<!-- /table -->\n")
+    path = tmp_path / "R.md"
+    path.write_text(text)
+    assert readme_tables.main([str(path)]) == 0 and path.read_text() == new
+
+
+def test_readme_states_each_methods_claims_count_as_the_run_does():
+    methods = json.loads(readme_tables.REPRODUCE.read_text())["methods"]
+    for method in ("paper", "lab"):
+        claims = methods[method]["claims"]
+        assert all({"claim", "measured", "held"} <= set(c) for c in claims)
+    rendered = readme_tables.render("reproduce-claims")
+    held = {m: sum(c["held"] for c in methods[m]["claims"]) for m in methods}
+    assert f"| claims held | | {held['paper']} of {len(methods['paper']['claims'])} |" in rendered

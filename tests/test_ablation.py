@@ -25,6 +25,10 @@ def test_bootstrap_interval_brackets_the_mean_and_is_seeded():
     b = bootstrap_interval(values, np.random.default_rng(1), 2000)
     assert a == b and a["low"] <= a["mean"] == 3.0 <= a["high"] and a["low"] >= 1.0 and a["high"] <= 6.0
     assert bootstrap_interval([2.0], np.random.default_rng(1), 10)["low"] is None     # one seed: no interval
+    sample = np.random.default_rng(2).normal(5.0, 2.0, 400)       # many seeds: the normal-theory interval
+    wide = bootstrap_interval(sample, np.random.default_rng(3), 4000)
+    half = 1.96 * sample.std(ddof=1) / np.sqrt(sample.size)
+    assert abs((wide["high"] - wide["low"]) / (2 * half) - 1) < 0.1 and abs(wide["low"] + half - sample.mean()) < 0.1 * half
 
 
 def test_study_ablation_quick_writes_the_table_with_intervals(tmp_path, capsys):

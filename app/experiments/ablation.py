@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
+from scipy import stats
 
 from app.experiments.methods import CHANGES, change, method_plan
 from app.experiments.plan import FULL
@@ -352,15 +353,16 @@ def _seed_metrics(plan: AblationPlan, done: dict, keys: dict, inasy: dict, varia
 
 
 def bootstrap_interval(values: Sequence[float], rng: np.random.Generator, resamples: int) -> dict[str, Any]:
-    """Mean and 95 % percentile bootstrap interval of ``values`` (one per root seed)."""
+    """Mean and 95 % percentile bootstrap interval of ``values`` (one per root seed), by
+    ``scipy.stats.bootstrap`` drawing its resamples from ``rng``."""
     arr = np.asarray(values, dtype=float)
     out: dict[str, Any] = {"mean": float(arr.mean()), "values": arr.tolist()}
     if arr.size < 2:
         out.update(low=None, high=None)
         return out
-    means = arr[rng.integers(0, arr.size, size=(resamples, arr.size))].mean(axis=1)
-    low, high = np.percentile(means, [2.5, 97.5])
-    out.update(low=float(low), high=float(high))
+    interval = stats.bootstrap((arr,), np.mean, n_resamples=resamples, confidence_level=0.95, method="percentile",
+                               vectorized=True, rng=rng).confidence_interval
+    out.update(low=float(interval.low), high=float(interval.high))
     return out
 
 

@@ -81,3 +81,14 @@ def launch_chromium(playwright, profile_dir, **options):
     return playwright.chromium.launch_persistent_context(
         str(profile_dir), executable_path=CHROMIUM, viewport={"width": 1400, "height": 900},
         args=CHROMIUM_ARGS, **options)
+
+
+def open_lab_page(ctx, server, *, folders: tuple[str, ...] = (), ready: str = "Run the whole pipeline"):
+    """A new page of ``ctx`` on the lab ``server``, once its ``ready`` button is drawn, with the
+    panels named in ``folders`` opened (they start closed)."""
+    page = ctx.new_page()
+    page.goto(f"http://127.0.0.1:{server.get_port()}")
+    page.get_by_role("button", name=ready).wait_for(timeout=20000)
+    for folder in folders:
+        page.get_by_text(folder, exact=True).first.click()
+    return page

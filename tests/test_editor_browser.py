@@ -13,7 +13,7 @@ import re
 
 import pytest
 
-from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, running_lab,
+from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, open_lab_page, running_lab,
                                sync_playwright, wait_for)
 
 pytestmark = pytest.mark.browser
@@ -41,9 +41,7 @@ def test_draw_save_reload_and_drive(tmp_path):
         panel = dash.editor
         with sync_playwright() as p:
             ctx = launch_chromium(p, tmp_path / "chromium", accept_downloads=True)
-            page = ctx.new_page()
-            page.goto(f"http://127.0.0.1:{server.get_port()}")
-            page.get_by_role("button", name="Run the whole pipeline").wait_for(timeout=20000)
+            page = open_lab_page(ctx, server)
             client = wait_for(lambda: next(iter(server.get_clients().values()), None), what="a client")
 
             # open the tab and enter edit mode

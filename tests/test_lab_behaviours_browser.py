@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, running_lab, sync_playwright,
-                               wait_for)
+from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, open_lab_page, running_lab,
+                               sync_playwright, wait_for)
 from tests.test_lab_behaviours import left_nearer
 
 pytestmark = pytest.mark.browser
@@ -18,11 +18,7 @@ def test_switch_behaviour_in_a_browser(tmp_path):
     with running_lab(tmp_path, start_dashboard=True) as (core, server, dash):
         with sync_playwright() as p:
             ctx = launch_chromium(p, tmp_path / "chromium")
-            page = ctx.new_page()
-            page.goto(f"http://127.0.0.1:{server.get_port()}")
-            page.get_by_role("button", name="Run the whole pipeline").wait_for(timeout=20000)
-            for folder in ("Demonstrations", "RECNA"):
-                page.get_by_text(folder, exact=True).first.click()
+            page = open_lab_page(ctx, server, folders=("Demonstrations", "RECNA"))
             dash.record.steps.value = 4000
             dash.record.label_samples.value = 0
             for side in ("left", "right"):

@@ -14,7 +14,7 @@ import pytest
 
 from app.lab.core import FitSpec
 
-from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, running_lab,
+from tests.lab_helpers import (ARTIFACTS, launch_chromium, lab_threads, need_browser, open_lab_page, running_lab,
                                sync_playwright, wait_for)
 
 pytestmark = pytest.mark.browser
@@ -48,9 +48,7 @@ def test_lab_in_a_browser(tmp_path):
     with running_lab(tmp_path, start_dashboard=True) as (core, server, dash):
         with sync_playwright() as p:
             ctx = launch_chromium(p, tmp_path / "chromium")
-            page = ctx.new_page()
-            page.goto(f"http://127.0.0.1:{server.get_port()}")
-            page.get_by_role("button", name="Run the whole pipeline").wait_for(timeout=20000)
+            page = open_lab_page(ctx, server)
             page.wait_for_timeout(2500)
             assert _arena_pixels(page, ARTIFACTS / "lab-1-start.png") > 5000, \
                 "the arena (blue walls and obstacles) is not on the canvas"
@@ -125,9 +123,7 @@ def test_start_here_pipeline_and_place_field_in_a_browser(tmp_path):
     with running_lab(tmp_path, start_dashboard=True, speed=30.0) as (core, server, dash):
         with sync_playwright() as p:
             ctx = launch_chromium(p, tmp_path / "chromium")
-            page = ctx.new_page()
-            page.goto(f"http://127.0.0.1:{server.get_port()}")
-            page.get_by_role("button", name="Run the whole pipeline").wait_for(timeout=20000)
+            page = open_lab_page(ctx, server)
             page.wait_for_timeout(2500)
             assert _arena_pixels(page, ARTIFACTS / "start-1-first-screen.png") > 5000
             dash.start_here.learn_steps.value = 3000          # short, so the test is quick

@@ -26,13 +26,17 @@ FIELDS = ("inputs", "turn", "pose_before", "pose", "collision", "blocked", "coll
 
 
 def _reappearing_world():
-    """E3 with every target returning 30-90 steps after its capture (a delay drawn per capture)."""
+    """E3 with every target returning 30-90 steps after its capture (a delay drawn per capture),
+    and one more target just ahead of the start pose, so that any controller captures and the
+    respawn path runs (however well the test's small networks happen to seek)."""
     import json
     from importlib.resources import files
 
     doc = json.loads((files("worlds") / "builtin" / "E3.json").read_text())
     doc["name"] = "E3-reappearing"
     doc["targets"]["respawn"] = {"after": [30, 90]}
+    x, y, _ = doc["start"]["pose"]
+    doc["entities"].append({"kind": "target", "geometry": {"type": "Point", "coordinates": [x + 45, y]}, "radius": 20})
     return loads_world(json.dumps(doc))
 
 

@@ -9,7 +9,7 @@ Prints one line per setting: E1 collisions in total and per teacher, networks wi
         --settings '[{}, {"state_noise": 0.1}, {"config": "RECNA3"}]'
 
 A setting is a ``recna sweep``-style dict on top of ``{"config": "RECNA1", "input_scaling": 3}``
-(``docs/reservoir.md``, "E1: the student's collision floor", was measured with the defaults:
+(``docs/reservoir.md``, "E1: the student's collision floor", gives its numbers with the defaults:
 30,000 learning and demonstration steps, 10,000-step tests).
 """
 

@@ -4,7 +4,7 @@ Per learning seed s: INASY learns E3 (``--learn-steps``), is tested for ``--teac
 (seed s+100), records a demonstration (seed s+5); RECNA1 (seed 0, the setting on top of input
 scaling 3; ``--nets`` networks, indices 0, 1, ...) is fitted on it and each is tested three times
 for ``--test-steps`` (seeds s+7, s+17, s+27) per drift. Prints per seed and in total: collisions /
-captures / collisions within 20 steps after a capture. ``docs/teacher.md`` (session 3) and ``docs/reservoir.md`` ("Input scaling")
+captures / collisions within 20 steps after a capture. ``docs/teacher.md`` ("The E3 student") and ``docs/reservoir.md`` ("Input scaling")
 were measured with the defaults and seeds 1-6.
 
     .venv/bin/python docs/studies/e3_students.py --seeds 1,2,3,4,5,6 --setting '{"input_scaling": 1}'

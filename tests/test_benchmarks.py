@@ -1,0 +1,77 @@
+"""The benchmark scripts behind the docs' speed figures still run (tiny sizes; the times are not checked).
+
+``docs/teacher.md`` cites ``bench_teacher.py``, ``docs/lab.md`` ``bench_lab.py`` and
+``bench_lab_online.py``, ``docs/online.md`` ``bench_rls.py`` and ``bench_lab_online.py``,
+``docs/reservoir.md`` ``bench_reservoir.py``, ``docs/worlds.md`` ``bench_sim.py``. Each test runs the
+functions that print those figures at a few hundred steps or one round, so a change that breaks a
+benchmark shows here and not when someone reruns it for the docs.
+"""
+
+import importlib
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # benchmarks.* by name
+
+
+def load(name):
+    return importlib.import_module(f"benchmarks.{name}")
+
+
+def test_bench_teacher_runs(monkeypatch, capsys):
+    bench = load("bench_teacher")
+    monkeypatch.setattr(bench, "REPEATS", 1)
+    bench.main()
+    out = capsys.readouterr().out
+    for line in ("teacher act (learning): median", "teacher act (frozen): median",
+                 "simulator step (for scale): median", "learning from scratch in E1, 30,000 steps: median"):
+        assert line in out
+
+
+def test_bench_sim_runs(capsys):
+    assert load("bench_sim").main(["--repeats", "1", "--steps", "200", "--no-cold"]) == 0
+    assert "µs" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_bench_reservoir_runs(capsys):
+    bench = load("bench_reservoir")
+    bench.bench_step(rounds=1, calls=20)
+    bench.bench_step_allocation()
+    bench.bench_fit(repeats=1, long_steps=2_000)   # its fits take the first 30,000 rows: here all 2,000
+    out = capsys.readouterr().out
+    assert "closed-loop step" in out and "allocation in 10,000 float32 steps" in out
+    assert "harvest + ridge fit" in out and "peak extra memory of fit" in out
+
+
+@pytest.mark.slow
+def test_bench_rls_runs(capsys):
+    bench = load("bench_rls")
+    inputs = bench.robot_inputs(600)
+    states = bench.ESN.preset("RECNA1", input_dim=34, seed=0, input_scaling=5.0).run(inputs)
+    bench.timing(states, inputs, rounds=1, calls=100)
+    bench.live_loop(rounds=1, steps=100)
+    bench.stability(states, 1_000)
+    out = capsys.readouterr().out
+    for line in ("RLS update (compiled)", "numpy / compiled update", "student driving, INASY labels",
+                 "P exactly symmetric: True", "online vs ridge fit on the same samples"):
+        assert line in out
+
+
+def test_bench_lab_online_runs(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", ["bench_lab_online.py", "--quick"])
+    load("bench_lab_online").main()
+    out = capsys.readouterr().out
+    assert "INASY drives, live readout learns" in out and "RECNA (live) drives and learns" in out
+
+
+@pytest.mark.slow
+def test_bench_lab_runs(monkeypatch, capsys):
+    pytest.importorskip("viser")
+    bench = load("bench_lab")
+    monkeypatch.setattr(bench, "WINDOWS", 1)
+    bench.main()
+    out = capsys.readouterr().out
+    assert "place field  on: frame (server side) median CPU" in out and "the place field adds" in out

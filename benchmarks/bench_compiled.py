@@ -103,12 +103,14 @@ def _first_call(cache_dir: str) -> tuple[float, float]:
     return float(imported), float(first)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a smoke run: fewer steps and repeats")
     parser.add_argument("--no-compile", action="store_true", help="skip the first-call (compile) timing")
-    args = parser.parse_args()
+    parser.add_argument("--repeats", type=int, help="repeats per workload (default 7, --quick 3)")
+    args = parser.parse_args(argv)
     steps, repeats = (1000, 3) if args.quick else (5000, 7)
+    repeats = args.repeats or repeats
     sim = Simulator(load_world("E1"))
     grid = CoverageGrid(sim.world, sim.params)
     workloads = _workloads(sim, _learned_teacher(sim, 2000 if args.quick else 20000), 2000 if args.quick else 5000)

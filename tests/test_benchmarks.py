@@ -75,3 +75,14 @@ def test_bench_lab_runs(monkeypatch, capsys):
     bench.main()
     out = capsys.readouterr().out
     assert "place field  on: frame (server side) median CPU" in out and "the place field adds" in out
+
+
+def test_bench_compiled_runs(capsys):
+    load("bench_compiled").main(["--quick", "--no-compile", "--repeats", "1"])
+    out = capsys.readouterr().out
+    assert "medians of 1 interleaved repeats" in out and "ratio" in out
+
+
+def test_scaled_world_runs(capsys):
+    assert load("scaled_world").main(["--repeats", "1", "--steps", "50", "--plain-steps", "5", "--loop-steps", "200"]) == 0
+    assert "world at the vertex limit" in capsys.readouterr().out

@@ -1,4 +1,4 @@
-"""Every table in docs/ comes from a committed command or script that a test runs at a tiny size.
+"""Every table in docs/ (and the README) comes from a committed command or script that a test runs at a tiny size.
 
 These checks keep the part of that rule a test can see: no page cites a script outside the
 repository (a scratch script such as ``/tmp/.../x.py``), every study or benchmark script a page names
@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PAGES = sorted((ROOT / "docs").rglob("*.md"))
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 SCRIPT = re.compile(r"\b((?:docs/studies|benchmarks)/[A-Za-z0-9_]+\.py)\b")
 
 

@@ -47,7 +47,7 @@ def test_study_ablation_quick_writes_the_table_with_intervals(tmp_path, capsys):
             stat = row["metrics"][name]
             assert len(stat["values"]) == 2 and stat["low"] <= stat["mean"] <= stat["high"]
     # shared teachers and demonstrations: a change that only acts in E3 leaves the E1/E2 students as they were
-    for name in ("E1 collisions per 10k", "E2 collisions per 10k", "NMSE in-sample (targets fitted)"):
+    for name in ("E1 collisions per 10k", "E2 collisions per 10k", "NMSE in-sample (targets fitted)"):   # intervals too
         assert rows["paper+escape-side"]["metrics"][name] == rows["paper+drift"]["metrics"][name] == rows["paper"]["metrics"][name]
     assert rows["paper"]["metrics"]["E3 INASY captures per 100k"] == rows["paper+drift"]["metrics"]["E3 INASY captures per 100k"]
     # differences are paired by root seed

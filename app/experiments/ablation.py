@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+import zlib
 from concurrent.futures import Executor, Future, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -366,13 +367,20 @@ def bootstrap_interval(values: Sequence[float], rng: np.random.Generator, resamp
     return out
 
 
+def resampler(roots: Sequence[int], metric: str, kind: int) -> np.random.Generator:
+    """The bootstrap's generator for one interval: a child of the ``bootstrap`` role keyed by the
+    root seeds resampled, the metric (crc32 of its name) and ``kind`` (0 a value, 1 a paired
+    difference), so the same values over the same seeds get the same interval in every row."""
+    return np.random.default_rng(np.random.SeedSequence([int(r) for r in roots],
+                                                        spawn_key=(ROLES["bootstrap"], zlib.crc32(metric.encode()), kind)))
+
+
 def summarise(plan: AblationPlan, variants: Sequence[str], runs_of: dict, per_seed: dict,
               seeds: Sequence[int]) -> dict[str, Any]:
-    rng = np.random.default_rng(np.random.SeedSequence([int(s) for s in seeds], spawn_key=(ROLES["bootstrap"],)))
     rows = []
     for v in variants:
         roots = runs_of[v]
-        metrics = {name: bootstrap_interval([per_seed[r, v][name] for r in roots], rng, plan.bootstrap)
+        metrics = {name: bootstrap_interval([per_seed[r, v][name] for r in roots], resampler(roots, name, 0), plan.bootstrap)
                    for name in per_seed[roots[0], v]}
         row = {"name": v, "what": describe_variant(v), "root_seeds": roots, "seeds": len(roots), "metrics": metrics}
         base = base_of(v)
@@ -380,10 +388,10 @@ def summarise(plan: AblationPlan, variants: Sequence[str], runs_of: dict, per_se
             shared = [r for r in roots if (r, base) in per_seed]
             row["against"] = base
             row["differences"] = {name: bootstrap_interval([per_seed[r, v][name] - per_seed[r, base][name] for r in shared],
-                                                           rng, plan.bootstrap)
+                                                           resampler(shared, name, 1), plan.bootstrap)
                                   for name in metrics if name in per_seed[shared[0], base] and "INASY" not in name}
         rows.append(row)
     return {"plan": asdict(plan), "seeds": list(seeds),
-            "interval": "95 % percentile bootstrap over root seeds (per-seed means; differences paired by root seed), "
-                        f"{plan.bootstrap} resamples", "variants": rows}
+            "interval": "95 % percentile bootstrap over root seeds (scipy.stats.bootstrap; per-seed means; differences "
+                        f"paired by root seed), {plan.bootstrap} resamples", "variants": rows}
 

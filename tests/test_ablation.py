@@ -108,3 +108,14 @@ def test_study_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path, m
         rc = exc.code
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and needle in err
+
+
+def test_study_ablation_on_a_dask_cluster_gives_the_local_pools_table(tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    argv = ["study", "ablation", "--quick", "--seeds", "3", "--json"]
+    assert main(argv + ["--out", str(tmp_path / "local"), "--workers", "2"]) == 0
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        assert main(argv + ["--out", str(tmp_path / "dask"), "--scheduler", cluster.scheduler_address]) == 0
+    local, dask = (json.loads((tmp_path / name / "ablation.json").read_text()) for name in ("local", "dask"))
+    assert [row["metrics"] for row in dask["variants"]] == [row["metrics"] for row in local["variants"]]
+    assert "--scheduler" in dask["command"] and dask["jobs"] == local["jobs"]

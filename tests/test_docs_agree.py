@@ -60,3 +60,14 @@ def test_readme_states_each_methods_claims_count_as_the_run_does():
     rendered = readme_tables.render("reproduce-claims")
     held = {m: sum(c["held"] for c in methods[m]["claims"]) for m in methods}
     assert f"| claims held | | {held['paper']} of {len(methods['paper']['claims'])} |" in rendered
+
+
+def test_online_page_table_is_the_studys_rendering_of_its_committed_rows():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("online_vs_batch", ROOT / "docs" / "studies" / "online_vs_batch.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    rows = [json.loads(line) for line in (ROOT / "docs" / "studies" / "online_vs_batch.jsonl").read_text().splitlines()]
+    assert [row["root"] for row in rows] == [1, 2, 3, 4, 5, 6]
+    assert study.table(rows, 10_000) in (ROOT / "docs" / "online.md").read_text()

@@ -107,24 +107,28 @@ def mean_interval(values: list[float]) -> tuple[float, float, float]:
 
 
 def table(rows: list[dict], test_steps: int) -> str:
+    """The table of docs/online.md, "Batch vs online vs online with hand-over", from the per-seed rows."""
     per_10k = 10_000 / test_steps
 
     def rate(row, name, world):
         return float(np.mean(row["collisions"][name][world])) * per_10k
 
-    lines = ["| E1 collisions per 10,000 steps / E2 | batch fit | online | online + hand-over |",
-             "|---|---|---|---|"]
+    lines = ["| collisions per 10,000 steps | batch fit | online | online + hand-over |", "|---|---|---|---|"]
     for world in WORLDS:
         cells = []
         for name in VARIANTS:
             mean, low, high = mean_interval([rate(r, name, world) for r in rows])
             cells.append(f"{mean:.2f} [{low:.2f}, {high:.2f}]")
-        lines.append(f"| {world}: mean [95 % interval] | " + " | ".join(cells) + " |")
+        lines.append(f"| {world}: mean over {len(rows)} seeds [95 % t-interval] | " + " | ".join(cells) + " |")
         diffs = ["-"]
         for name in VARIANTS[1:]:
             mean, low, high = mean_interval([rate(r, name, world) - rate(r, "batch", world) for r in rows])
             diffs.append(f"{mean:+.2f} [{low:+.2f}, {high:+.2f}]")
         lines.append(f"| {world}: paired difference from batch | " + " | ".join(diffs) + " |")
+    runs = sum(len(rows[0]["collisions"]["batch"][w]) for w in WORLDS) // len(WORLDS) * len(rows)
+    totals = [" / ".join(str(sum(sum(r["collisions"][name][w]) for r in rows)) for w in WORLDS) for name in VARIANTS]
+    lines.append(f"| collisions in all {runs} test runs ({runs * test_steps:,} steps), {' / '.join(WORLDS)} | "
+                 + " | ".join(totals) + " |")
     return "\n".join(lines)
 
 

@@ -82,7 +82,7 @@ def test_study_ablation_quick_writes_the_table_with_intervals(tmp_path, capsys):
 
 
 def test_study_ablation_refuses_a_bad_ledger_in_one_line(tmp_path, capsys):
-    from app.experiments.ablation import LedgerError, record_launch
+    from app.experiments.jobcache import LedgerError, record_launch
 
     ledger = tmp_path / "launches.json"
     assert record_launch(ledger, seconds=1.5)[0]["seconds"] == 1.5

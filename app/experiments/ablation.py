@@ -12,14 +12,15 @@ for held-out NMSE, and INASY's tests. A variant then costs only its fits and tes
 two variants share (the same fit and tests) runs once.
 
 Each root seed gives one value per metric and variant (the mean over its networks or runs).
-Intervals: a 95 % percentile bootstrap over root seeds (10,000 resamples of the seeds), and for a
+Intervals: a 95 % percentile bootstrap over root seeds (``scipy.stats.bootstrap``, 10,000
+resamples of the seeds, each interval on its own child of the ``bootstrap`` role), and for a
 variant against its base method (``paper+X`` against ``paper``, ``lab-X`` against ``lab``) the
-same bootstrap of the per-seed differences, paired by root seed.
+same bootstrap of the per-seed differences, paired by root seed. Finished jobs and the launches
+that ran them are kept under ``DIR/runs`` (``app.experiments.jobcache``).
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import time
 import zlib
@@ -35,12 +36,9 @@ from app.experiments.methods import CHANGES, change, method_plan
 from app.experiments.plan import FULL
 from app.experiments.prepare import teach_and_record
 from app.experiments.roles import ROLES, role_seed
+from app.experiments.jobcache import JobCache, record_launch
 from app.experiments.trials import drive_trial, fit_and_test
-from worlds.bounded import loads_json, read_regular
-from worlds.errors import BadFileError
 from worlds.fileio import atomic_write_bytes
-
-MAX_LEDGER_BYTES = 4 << 20
 
 CONFIGS = ("RECNA1", "RECNA2", "RECNA3")
 VARIANTS: tuple[str, ...] = ("paper", "lab", *(f"paper+{c.name}" for c in CHANGES),
@@ -170,7 +168,7 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     return table
 
 
-def _collect(futures: dict, stage: str, tell: Progress, cache: "JobCache", name=lambda key: key) -> dict:
+def _collect(futures: dict, stage: str, tell: Progress, cache: JobCache, name=lambda key: key) -> dict:
     """Wait for every job (a cached one is a finished future), store each new result in ``cache``."""
     names = {fut: key for key, fut in futures.items()}
     results: dict = {}
@@ -194,62 +192,6 @@ def _strip_arrays(value):
     if isinstance(value, list):
         return [_strip_arrays(v) for v in value]
     return value.item() if isinstance(value, np.generic) else value
-
-
-class LedgerError(BadFileError):
-    """``runs/launches.json`` of an ablation folder is not a launch ledger."""
-
-
-def record_launch(path: Path, **launch: Any) -> list[dict[str, Any]]:
-    """Append one launch (its command, wall seconds, jobs and new jobs) to the folder's ledger
-    and return every launch recorded there, so the table states the time all its jobs took even
-    when they ran over several launches (more seeds, an interruption)."""
-    launches: list = []
-    if path.exists():
-        fail = lambda problem: LedgerError(f"{path}: {problem}")   # noqa: E731
-        launches = loads_json(read_regular(path, MAX_LEDGER_BYTES, fail).decode("utf-8", "replace"), fail)
-        if not isinstance(launches, list) or not all(isinstance(x, dict) and isinstance(x.get("seconds"), (int, float))
-                                                     for x in launches):
-            raise fail("not a list of launches with their seconds")
-    launches.append({"finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **launch})
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(path, (json.dumps(launches, indent=1) + "\n").encode())
-    return launches
-
-
-class JobCache:
-    """Finished jobs' results as JSON files named by a hash of the job (its function and every
-    argument), so a rerun into the same folder (more root seeds, more variants, or after an
-    interruption) runs only what is new. A result is written atomically once it is complete."""
-
-    def __init__(self, folder: Path):
-        self.folder = folder
-        self.stored = 0         # results this instance wrote (jobs run, not found)
-
-    def _path(self, key: str) -> Path:
-        return self.folder / (hashlib.sha256(key.encode()).hexdigest()[:32] + ".json")
-
-    def get(self, key: str) -> Future | None:
-        path = self._path(key)
-        if not path.exists():
-            return None
-        try:
-            stored = json.loads(path.read_text())
-        except (OSError, ValueError):
-            return None
-        if stored.get("key") != key:
-            return None
-        done: Future = Future()
-        done.set_result(stored["result"])
-        return done
-
-    def put(self, key: str, result: dict) -> None:
-        path = self._path(key)
-        if path.exists():
-            return
-        self.folder.mkdir(parents=True, exist_ok=True)
-        atomic_write_bytes(path, json.dumps({"key": key, "result": result}).encode())
-        self.stored += 1
 
 
 def _inasy_jobs(submit, plan: AblationPlan, root: int, prep: dict) -> dict[str, list[str]]:

@@ -71,3 +71,17 @@ def test_online_page_table_is_the_studys_rendering_of_its_committed_rows():
     rows = [json.loads(line) for line in (ROOT / "docs" / "studies" / "online_vs_batch.jsonl").read_text().splitlines()]
     assert [row["root"] for row in rows] == [1, 2, 3, 4, 5, 6]
     assert study.table(rows, 10_000) in (ROOT / "docs" / "online.md").read_text()
+
+
+def test_seeds_report_is_what_its_seeds_runs_render_to():
+    from app.experiments.plan import Plan
+    from app.experiments.seeds import seeds_report
+
+    folder = ROOT / "docs" / "seeds"
+    order = [int(s) for s in json.loads((folder / "seeds.json").read_text())]
+    runs = {s: json.loads((folder / f"seed_{s}" / "results.json").read_text()) for s in order}
+    for s, run in runs.items():      # seeds.json holds each run's claims
+        assert {m: r["claims"] for m, r in run["methods"].items()} == json.loads((folder / "seeds.json").read_text())[str(s)]
+    plan = runs[order[0]]["methods"]["paper"]["plan"]
+    plan = Plan(**{**plan, "teacher_params": tuple(map(tuple, plan.get("teacher_params", ())))})
+    assert (folder / "seeds.md").read_text().rstrip("\n") == seeds_report(runs, plan)

@@ -2,7 +2,7 @@
 
 The README holds each table between ``<!-- table: NAME -->`` and ``<!-- /table -->``; this module
 renders every ``NAME`` in :data:`TABLES` from ``docs/ablation/ablation.json`` and
-``docs/reproduce/results.json`` with the cell format of ``ablation.md``. ``tests/test_docs_agree.py``
+``docs/reproduce/results.json`` (and ``docs/seeds/seeds.json``) with the cell format of ``ablation.md``. ``tests/test_docs_agree.py``
 checks that the README's blocks are exactly these; after a new study run,
 
     python -m app.experiments.readme_tables README.md
@@ -24,6 +24,7 @@ from worlds.fileio import atomic_write_bytes
 ROOT = Path(__file__).resolve().parents[2]
 ABLATION = ROOT / "docs" / "ablation" / "ablation.json"
 REPRODUCE = ROOT / "docs" / "reproduce" / "results.json"
+SEEDS = ROOT / "docs" / "seeds" / "seeds.json"
 BLOCK = re.compile(r"(<!-- table: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /table -->)", re.S)
 
 STUDENT = ("E1 collisions per 10k", "E2 collisions per 10k", "E3 captures per 100k", "E3 collisions per 100k",
@@ -112,11 +113,27 @@ def claims_table(results: dict) -> list[str]:
     return lines
 
 
+def seeds_table(by_seed: dict) -> list[str]:
+    """On how many of ``recna reproduce --seeds``'s root seeds each claim's requirement held, per method."""
+    seeds = list(by_seed)
+    counts: dict[str, dict[str, int]] = {}
+    for method in ("paper", "lab"):
+        for seed in seeds:
+            for claim in by_seed[seed][method]:
+                counts.setdefault(claim["claim"], {}).setdefault(method, 0)
+                counts[claim["claim"]][method] += bool(claim["held"])
+    lines = [f"| claim | paper's method: held on seeds (of {len(seeds)}) | lab's method |", "|---|---|---|"]
+    for text, by in counts.items():
+        lines.append(f"| {text} | " + " | ".join(str(by[m]) if m in by else "-" for m in ("paper", "lab")) + " |")
+    return lines
+
+
 TABLES: dict[str, tuple[Path, Callable[[dict], list[str]]]] = {
     "ablation-methods": (ABLATION, methods_table),
     "ablation-timescales": (ABLATION, timescales_table),
     "ablation-changes": (ABLATION, changes_table),
     "reproduce-claims": (REPRODUCE, claims_table),
+    "seeds-claims": (SEEDS, seeds_table),
 }
 
 

@@ -85,3 +85,17 @@ def test_seeds_report_is_what_its_seeds_runs_render_to():
     plan = runs[order[0]]["methods"]["paper"]["plan"]
     plan = Plan(**{**plan, "teacher_params": tuple(map(tuple, plan.get("teacher_params", ())))})
     assert (folder / "seeds.md").read_text().rstrip("\n") == seeds_report(runs, plan)
+
+
+def test_the_ablation_and_the_seeds_runs_share_their_first_networks_results():
+    """The same root seed gives the same teachers, networks and test streams to both commands, so
+    the ablation's per-seed E2 mean is the mean of the seeds run's first networks, exactly."""
+    ablation = json.loads(readme_tables.ABLATION.read_text())
+    n = ablation["plan"]["networks"]
+    rows = {row["name"]: row for row in ablation["variants"]}
+    for method in ("paper", "lab"):
+        metric = rows[method]["metrics"]["E2 collisions per 10k"]
+        for root, value in zip(rows[method]["root_seeds"], metric["values"]):
+            run = json.loads((ROOT / "docs" / "seeds" / f"seed_{root}" / method / "results.json").read_text())
+            first = run["table3"]["RECNA1"]["e2_collisions"]["values"][:n]
+            assert sum(first) / n * 10_000 / ablation["plan"]["short_test_steps"] == value, (method, root)

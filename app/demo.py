@@ -47,6 +47,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.chunked import run_chunked
+from app.episode import run_stream
 from sim import Controller, Simulator
 from teacher.npzfile import read_npz, write_npz
 from worlds import World, dumps_world
@@ -220,8 +221,6 @@ def record_demo(sim: Simulator, teacher: Controller, steps: int, rng: np.random.
 def label_generator(seed: int) -> np.random.Generator:
     """The generator of the resensings behind noise-averaged labels in a run of ``seed``
     (its ``"labels"`` stream, ``app.episode.RUN_STREAMS``)."""
-    from app.episode import run_stream
-
     return run_stream(seed, "labels")
 
 

@@ -82,8 +82,7 @@ def test_seeds_report_is_what_its_seeds_runs_render_to():
     runs = {s: json.loads((folder / f"seed_{s}" / "results.json").read_text()) for s in order}
     for s, run in runs.items():      # seeds.json holds each run's claims
         assert {m: r["claims"] for m, r in run["methods"].items()} == json.loads((folder / "seeds.json").read_text())[str(s)]
-    plan = runs[order[0]]["methods"]["paper"]["plan"]
-    plan = Plan(**{**plan, "teacher_params": tuple(map(tuple, plan.get("teacher_params", ())))})
+    plan = Plan.from_dict(runs[order[0]]["methods"]["paper"]["plan"])
     assert (folder / "seeds.md").read_text().rstrip("\n") == seeds_report(runs, plan)
 
 

@@ -122,18 +122,22 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     prep_cache = JobCache(out / "runs" / "teachers")
     # what a teacher and its demonstrations depend on: more networks or longer tests reuse them
     teaching = {name: getattr(plan, name) for name in ("learn_e1_steps", "learn_e3_steps", "demo_steps", "label_samples")}
+
+    def prep_key(job: tuple) -> str:
+        return f"{job[0]} {job[1]} {teaching}"
+
     for root in seeds:
         folder = out / "runs" / f"seed_{root}"
         for key, world, escape in (("E1", "E1", 0.0), ("E3 paper", "E3", 0.0), ("E3 lab", "E3", 1.0)):
             sub = folder / key.replace(" ", "_")
             sub.mkdir(parents=True, exist_ok=True)
-            prep_jobs[root, key] = prep_cache.get(f"{root} {key} {teaching}") or executor.submit(
+            prep_jobs[root, key] = prep_cache.get(prep_key((root, key))) or executor.submit(
                 teach_and_record, world, learn_steps=getattr(plan, f"learn_{world.lower()}_steps"),
                 demo_steps=plan.demo_steps, seed=role_seed(root, f"learn {world}", 0),
                 demo_seed=role_seed(root, f"demo {world}", 0), out_dir=str(sub), label_samples=plan.label_samples,
                 teacher_params={"escape_side_after_capture": escape},
                 second_demo_seed=role_seed(root, "second demo E1", 0) if world == "E1" else None)
-    prep = _collect(prep_jobs, "teachers", tell, prep_cache, name=lambda k: f"{k[0]} {k[1]} {teaching}")
+    prep = _collect(prep_jobs, "teachers", tell, prep_cache, name=prep_key)
     jobs: dict[str, Future] = {}
     cache = JobCache(out / "runs" / "jobs")
 

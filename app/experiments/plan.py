@@ -87,6 +87,11 @@ class Plan:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    @classmethod
+    def from_dict(cls, plan: dict) -> "Plan":
+        """The plan :meth:`to_dict` gave, after a trip through JSON (its pairs come back as lists)."""
+        return cls(**{**plan, "teacher_params": tuple(map(tuple, plan.get("teacher_params", ())))})
+
     def teacher(self) -> dict[str, float]:
         """The ``InasyParams`` overrides of this plan's teachers."""
         return {"escape_side_after_capture": self.escape_side_after_capture, **dict(self.teacher_params)}

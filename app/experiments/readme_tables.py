@@ -1,9 +1,10 @@
 """The README's result tables, made from the committed study outputs so they cannot drift apart.
 
 The README holds each table between ``<!-- table: NAME -->`` and ``<!-- /table -->``; this module
-renders every ``NAME`` in :data:`TABLES` from ``docs/ablation/ablation.json`` and
-``docs/reproduce/results.json`` (and ``docs/seeds/seeds.json``) with the cell format of ``ablation.md``. ``tests/test_docs_agree.py``
-checks that the README's blocks are exactly these; after a new study run,
+renders every ``NAME`` in :data:`TABLES` from ``docs/ablation/ablation.json``,
+``docs/reproduce/results.json`` and ``docs/seeds/seeds.json`` with the cell format of
+``ablation.md``. ``tests/test_docs_agree.py`` checks that the README's blocks are exactly these;
+after a new study run,
 
     python -m app.experiments.readme_tables README.md
 
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from app.experiments.ablation_report import _digits, cell
+from app.experiments.side_by_side import claim_rows
 from worlds.fileio import atomic_write_bytes
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -80,9 +82,8 @@ def timescales_table(ablation: dict) -> list[str]:
 
 def changes_table(ablation: dict) -> list[str]:
     """Every variant minus its base method, paired by root seed."""
-    lines = _head("change", tuple(h for h in ("E1 collisions / 10k", "E2 collisions / 10k", "E3 captures / 100k",
-                                               "E3 collisions / 100k", "E1 roughness", "E1 coverage", "E2 coverage",
-                                               "NMSE held out")))
+    lines = _head("change", ("E1 collisions / 10k", "E2 collisions / 10k", "E3 captures / 100k", "E3 collisions / 100k",
+                             "E1 roughness", "E1 coverage", "E2 coverage", "NMSE held out"))
     for row in ablation["variants"]:
         if "against" in row:
             d = row["differences"]
@@ -93,10 +94,6 @@ def changes_table(ablation: dict) -> list[str]:
 def claims_table(results: dict) -> list[str]:
     """Each claim of ``recna reproduce``'s run: what each method measured, and whether it held."""
     methods = results["methods"]
-    claims: dict[str, dict[str, dict]] = {}
-    for method in ("paper", "lab"):
-        for claim in methods[method]["claims"]:
-            claims.setdefault(claim["claim"], {})[method] = claim
     lines = ["| claim | the paper | paper's method here | lab's method here |", "|---|---|---|---|"]
 
     def said(claim: dict | None) -> str:
@@ -104,9 +101,9 @@ def claims_table(results: dict) -> list[str]:
             return "-"
         return f"{claim['measured']}: {'held' if claim['held'] else '**not held**'}"
 
-    for text, by in claims.items():
-        paper_value = (by.get("paper") or by.get("lab"))["paper"]
-        lines.append(f"| {text} | {paper_value} | {said(by.get('paper'))} | {said(by.get('lab'))} |")
+    for row in claim_rows({m: methods[m] for m in ("paper", "lab")}):
+        by = row["methods"]
+        lines.append(f"| {row['claim']} | {row['paper_value']} | {said(by['paper'])} | {said(by['lab'])} |")
     held = {m: sum(c["held"] for c in methods[m]["claims"]) for m in ("paper", "lab")}
     total = {m: len(methods[m]["claims"]) for m in ("paper", "lab")}
     lines.append(f"| claims held | | {held['paper']} of {total['paper']} | {held['lab']} of {total['lab']} |")

@@ -86,7 +86,7 @@ def render(combined: dict[str, Any]) -> str:
              f"{first['e3_networks']} in E3, tests of {first['short_test_steps']} and {first['long_test_steps']} steps.", ""]
     for m in methods:
         plan = by_method[m]["plan"]
-        changes = describe(Plan(**{**plan, "teacher_params": tuple(map(tuple, plan.get("teacher_params", ())))}))
+        changes = describe(Plan.from_dict(plan))
         lines.append(f"- **{m}**: " + ("; ".join(changes) if changes else
                      "the paper's method: the recorded commands as targets, input weights +-0.2 at 0.1 / 0.1 / 0.8, "
                      "no target transformation, no student drift, a teacher without the escape-side rule") + ".")

@@ -92,3 +92,15 @@ def open_lab_page(ctx, server, *, folders: tuple[str, ...] = (), ready: str = "R
     for folder in folders:
         page.get_by_text(folder, exact=True).first.click()
     return page
+
+
+@contextlib.contextmanager
+def lab_in_browser(tmp_path, *, chromium: dict | None = None, **lab_options):
+    """:func:`running_lab` with its dashboard started, and a headless chromium context
+    (:func:`launch_chromium`, ``chromium`` its options) to open it in: yields
+    ``(core, server, dash, ctx)``. Skips without a browser (fails in CI, :func:`need_browser`)."""
+    need_browser()
+    ARTIFACTS.mkdir(exist_ok=True)
+    with running_lab(tmp_path, start_dashboard=True, **lab_options) as (core, server, dash):
+        with sync_playwright() as p:
+            yield core, server, dash, launch_chromium(p, tmp_path / "chromium", **(chromium or {}))

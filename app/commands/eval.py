@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-
 from app.behaviours import parse_behaviour
 from app.behaviours.context import ContextError
 from app.behaviours.measures import WallProbe, wall_statistics

@@ -35,7 +35,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from app.experiments.methods import CHANGES, change, method_plan
-from app.experiments.plan import FULL
+from app.experiments.plan import FULL, Plan
 from app.experiments.prepare import teach_and_record
 from app.seeds import role_seed
 from app.experiments.jobcache import JobCache, record_launch
@@ -104,8 +104,12 @@ def variant_fields(name: str) -> dict[str, Any]:
     memory control its reservoir (``config``: RECNA1's, FEATURES-ONLY) or readout without one
     (``memoryless`` with ``delays``)."""
     control = control_of(name)
-    p = method_plan(FULL, control[1] if control else name)
     config, delays = CONTROLS[control[0]] if control else ("RECNA1", 0)
+    return plan_fields(method_plan(FULL, control[1] if control else name), config, delays)
+
+
+def plan_fields(p: Plan, config: str | None = "RECNA1", delays: int = 0) -> dict[str, Any]:
+    """The fields of :func:`variant_fields` from a method's plan (``app.experiments.methods``)."""
     return {"labels": "mean" if p.label_samples else "commanded", "input_scaling": p.input_scaling,
             "extend_saturated": p.extend_saturated, "extend_from": p.extend_from, "drift": p.student_drift_deg,
             "escape_side": p.escape_side_after_capture, "memoryless": config is None, "delays": delays,
@@ -152,42 +156,16 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     started = time.perf_counter()
     limit = len(seeds) if variant_seeds is None else max(1, min(variant_seeds, len(seeds)))
     runs_of = {v: list(seeds) if v in ("paper", "lab") else list(seeds[:limit]) for v in variants}
-    prep_jobs = {}
-    prep_cache = JobCache(out / "runs" / "teachers")
-    # what a teacher and its demonstrations depend on: more networks or longer tests reuse them
-    teaching = {name: getattr(plan, name) for name in ("learn_e1_steps", "learn_e3_steps", "demo_steps", "label_samples")}
-
-    def prep_key(job: tuple) -> str:
-        return f"{job[0]} {job[1]} {teaching}"
-
-    for root in seeds:
-        folder = out / "runs" / f"seed_{root}"
-        for key, world, escape in (("E1", "E1", 0.0), ("E3 paper", "E3", 0.0), ("E3 lab", "E3", 1.0)):
-            sub = folder / key.replace(" ", "_")
-            sub.mkdir(parents=True, exist_ok=True)
-            prep_jobs[root, key] = prep_cache.get(prep_key((root, key))) or executor.submit(
-                teach_and_record, world, learn_steps=getattr(plan, f"learn_{world.lower()}_steps"),
-                demo_steps=plan.demo_steps, seed=role_seed(root, f"learn {world}", 0),
-                demo_seed=role_seed(root, f"demo {world}", 0), out_dir=str(sub), label_samples=plan.label_samples,
-                teacher_params={"escape_side_after_capture": escape},
-                second_demo_seed=role_seed(root, "second demo E1", 0) if world == "E1" else None)
-    prep = _collect(prep_jobs, "teachers", tell, prep_cache, name=prep_key)
-    jobs: dict[str, Future] = {}
-    cache = JobCache(out / "runs" / "jobs")
-
-    def submit(fn, *args, **kwargs) -> str:
-        key = json.dumps([fn.__name__, args, kwargs], sort_keys=True, default=str)
-        if key not in jobs:
-            jobs[key] = cache.get(key) or executor.submit(_plain, fn, *args, **kwargs)
-        return key
-
+    prep, prep_cache = submit_teachers(out, plan, seeds, executor, tell)
+    submit = JobSubmitter(out, executor)
     keys: dict[tuple, Any] = {}
     for root in seeds:
         keys[root, "INASY"] = _inasy_jobs(submit, plan, root, prep)
     for v in variants:
         for root in runs_of[v]:
             keys[root, v] = _variant_jobs(submit, plan, root, prep, v)
-    done = _collect(jobs, "trials", tell, cache)
+    done = submit.collect(tell)
+    jobs, cache = submit.jobs, submit.cache
     per_seed = {(root, v): _seed_metrics(plan, done, keys[root, v], keys[root, "INASY"], v)
                 for v in variants for root in runs_of[v]}
     table = summarise(plan, variants, runs_of, per_seed, seeds)
@@ -205,7 +183,57 @@ def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], 
     return table
 
 
-def _collect(futures: dict, stage: str, tell: Progress, cache: JobCache, name=lambda key: key) -> dict:
+#: The teachers and demonstrations of a root seed: (key, world, the teacher's escape side after a capture).
+TEACHERS = (("E1", "E1", 0.0), ("E3 paper", "E3", 0.0), ("E3 lab", "E3", 1.0))
+
+
+def submit_teachers(out: Path, plan: AblationPlan, seeds: Sequence[int], executor: Executor, tell: Progress,
+                    kinds: Sequence[str] = ("E1", "E3 paper", "E3 lab")) -> tuple[dict, JobCache]:
+    """Each root seed's teachers of ``kinds`` (keys of :data:`TEACHERS`) and their demonstrations,
+    from ``DIR/runs/teachers`` where a launch made them (cache key: root seed, kind and the plan's
+    teaching sizes), else taught and recorded now. Returns ``{(root, kind): result}`` and the cache."""
+    prep_jobs = {}
+    prep_cache = JobCache(out / "runs" / "teachers")
+    # what a teacher and its demonstrations depend on: more networks or longer tests reuse them
+    teaching = {name: getattr(plan, name) for name in ("learn_e1_steps", "learn_e3_steps", "demo_steps", "label_samples")}
+
+    def prep_key(job: tuple) -> str:
+        return f"{job[0]} {job[1]} {teaching}"
+
+    for root in seeds:
+        folder = out / "runs" / f"seed_{root}"
+        for key, world, escape in (t for t in TEACHERS if t[0] in kinds):
+            sub = folder / key.replace(" ", "_")
+            sub.mkdir(parents=True, exist_ok=True)
+            prep_jobs[root, key] = prep_cache.get(prep_key((root, key))) or executor.submit(
+                teach_and_record, world, learn_steps=getattr(plan, f"learn_{world.lower()}_steps"),
+                demo_steps=plan.demo_steps, seed=role_seed(root, f"learn {world}", 0),
+                demo_seed=role_seed(root, f"demo {world}", 0), out_dir=str(sub), label_samples=plan.label_samples,
+                teacher_params={"escape_side_after_capture": escape},
+                second_demo_seed=role_seed(root, "second demo E1", 0) if world == "E1" else None)
+    return collect(prep_jobs, "teachers", tell, prep_cache, name=prep_key), prep_cache
+
+
+class JobSubmitter:
+    """Submits each distinct trial once (key: its function's name and every argument, as JSON),
+    from ``DIR/runs/jobs`` where a launch ran it; calling it returns the job's key."""
+
+    def __init__(self, out: Path, executor: Executor):
+        self.jobs: dict[str, Future] = {}
+        self.cache = JobCache(out / "runs" / "jobs")
+        self.executor = executor
+
+    def __call__(self, fn, *args, **kwargs) -> str:
+        key = json.dumps([fn.__name__, args, kwargs], sort_keys=True, default=str)
+        if key not in self.jobs:
+            self.jobs[key] = self.cache.get(key) or self.executor.submit(_plain, fn, *args, **kwargs)
+        return key
+
+    def collect(self, tell: Progress) -> dict:
+        return collect(self.jobs, "trials", tell, self.cache)
+
+
+def collect(futures: dict, stage: str, tell: Progress, cache: JobCache, name=lambda key: key) -> dict:
     """Wait for every job (a cached one is a finished future), store each new result in ``cache``."""
     names = {fut: key for key, fut in futures.items()}
     results: dict = {}
@@ -238,48 +266,75 @@ def _inasy_jobs(submit, plan: AblationPlan, root: int, prep: dict) -> dict[str, 
                    for k in range(plan.networks)],
             "E2": [submit(drive_trial, "E2", t1, steps=short, seed=role_seed(root, "test E2", k))
                    for k in range(plan.networks)],
-            **{f"E3 {side}": [submit(drive_trial, "E3", prep[root, f"E3 {side}"]["teacher"], steps=plan.e3_test_steps,
-                                     seed=role_seed(root, "test E3", k), diagnose=True) for k in range(plan.e3_networks)]
-               for side in ("paper", "lab")}}
+            **inasy_e3_jobs(submit, plan, root, prep)}
+
+
+def inasy_e3_jobs(submit, plan: AblationPlan, root: int, prep: dict,
+                  sides: Sequence[str] = ("paper", "lab")) -> dict[str, list[str]]:
+    """INASY's E3 runs of root seed ``root`` (teacher "E3 paper" or "E3 lab"), run ``k`` on network k's test stream."""
+    return {f"E3 {side}": [submit(drive_trial, "E3", prep[root, f"E3 {side}"]["teacher"], steps=plan.e3_test_steps,
+                                  seed=role_seed(root, "test E3", k), diagnose=True) for k in range(plan.e3_networks)]
+            for side in sides}
+
+
+def sized_spec(plan: AblationPlan, spec: dict, config: str) -> dict:
+    """``spec`` with its reservoir ``config`` (and the size ``plan.size_scale`` makes of its preset)."""
+    if plan.size_scale == 1:
+        return {**spec, "config": config}
+    from reservoir.config import PRESETS
+
+    return {**spec, "config": config, "size": max(4, round(PRESETS[config]["size"] * plan.size_scale))}
+
+
+def fit_spec(plan: AblationPlan, f: dict[str, Any]) -> dict[str, Any]:
+    """What a fit of fields ``f`` (:func:`plan_fields`) is given: labels, input scaling, ridge, extension."""
+    spec = {"labels": f["labels"], "input_scaling": f["input_scaling"], "ridge": plan.ridge}
+    if f["extend_saturated"]:
+        spec.update(extend_saturated=f["extend_saturated"], extend_from=f["extend_from"])
+    return spec
+
+
+def e3_tests(plan: AblationPlan, root: int, f: dict[str, Any]) -> list[dict[str, Any]]:
+    """The E3 tests of fields ``f``: network k on test stream k, with the student's drift, diagnosed."""
+    return [{"label": f"E3 {k}", "world": "E3", "steps": plan.e3_test_steps, "seed": role_seed(root, "test E3", k),
+             "drift_std": f["drift"], "diagnose": True} for k in range(plan.e3_networks)]
+
+
+def e3_demo(prep: dict, root: int, f: dict[str, Any]) -> str:
+    """The E3 demonstration fields ``f`` fit: the teacher with the fixed escape side or without."""
+    return prep[root, "E3 lab" if f["escape_side"] else "E3 paper"]["demo"]
+
+
+def e3_student_jobs(submit, plan: AblationPlan, root: int, prep: dict, f: dict[str, Any]) -> list[str]:
+    """The E3 fits and tests of a RECNA1 variant with fields ``f``: the ablation's jobs, key for key."""
+    spec, tests = sized_spec(plan, fit_spec(plan, f), f["config"]), e3_tests(plan, root, f)
+    return [submit(fit_and_test, e3_demo(prep, root, f), spec, seed=role_seed(root, "networks E3", 0), index=k,
+                   tests=[tests[k]]) for k in range(plan.e3_networks)]
 
 
 def _variant_jobs(submit, plan: AblationPlan, root: int, prep: dict, variant: str) -> dict[str, Any]:
     f = variant_fields(variant)
-    spec = {"labels": f["labels"], "input_scaling": f["input_scaling"], "ridge": plan.ridge}
-    if f["extend_saturated"]:
-        spec.update(extend_saturated=f["extend_saturated"], extend_from=f["extend_from"])
+    spec = fit_spec(plan, f)
     d1, heldout = prep[root, "E1"]["demo"], prep[root, "E1"]["second_demo"]
-    d3 = prep[root, "E3 lab" if f["escape_side"] else "E3 paper"]["demo"]
-    short, n, n3 = plan.short_test_steps, plan.networks, plan.e3_networks
+    short, n = plan.short_test_steps, plan.networks
     e1_tests = [{"label": f"E1 {k}", "world": "E1", "steps": short, "seed": role_seed(root, "test E1", k), "record": True,
                  "teacher": prep[root, "E1"]["teacher"]} for k in range(n)]   # the shadow: smoothness on one path
     e2_tests = [{"label": f"E2 {k}", "world": "E2", "steps": short, "seed": role_seed(root, "test E2", k)}
                 for k in range(n)]
-    e3_tests = [{"label": f"E3 {k}", "world": "E3", "steps": plan.e3_test_steps, "seed": role_seed(root, "test E3", k),
-                 "drift_std": f["drift"], "diagnose": True} for k in range(n3)]
-    e1_seed, e3_seed = role_seed(root, "networks E1", 0), role_seed(root, "networks E3", 0)
-
-    def sized(config: str) -> dict:
-        if plan.size_scale == 1:
-            return {**spec, "config": config}
-        from reservoir.config import PRESETS
-
-        return {**spec, "config": config, "size": max(4, round(PRESETS[config]["size"] * plan.size_scale))}
-
     if f["memoryless"]:           # deterministic: one fit, every test stream
         mem = {**spec, "memoryless": True, **({"delays": f["delays"]} if f["delays"] > 1 else {})}
         mem.pop("input_scaling")
         return {"E1": [submit(fit_and_test, d1, {**mem, "heldout_demo": heldout}, seed=0, index=0,
-                              tests=e1_tests + e2_tests)], "E3": [submit(fit_and_test, d3, mem, seed=0, index=0, tests=e3_tests)],
+                              tests=e1_tests + e2_tests)],
+                "E3": [submit(fit_and_test, e3_demo(prep, root, f), mem, seed=0, index=0, tests=e3_tests(plan, root, f))],
                 "memoryless": True}
     configs = ((CONFIGS if plan.timescales else CONFIGS[:1]) if f["config"] == "RECNA1"
                else (f["config"],))      # a control: in RECNA1's place, network k's draws
-    return {"E1": {config: [submit(fit_and_test, d1, {**sized(config), "heldout_demo": heldout},
+    e1_seed = role_seed(root, "networks E1", 0)
+    return {"E1": {config: [submit(fit_and_test, d1, {**sized_spec(plan, spec, config), "heldout_demo": heldout},
                                    seed=e1_seed, index=k, tests=([e1_tests[k]] if config == configs[0] else []) + [e2_tests[k]])
                             for k in range(n)] for config in configs},
-            "E3": [submit(fit_and_test, d3, sized(configs[0]), seed=e3_seed, index=k, tests=[e3_tests[k]])
-                   for k in range(n3)],
-            "memoryless": False}
+            "E3": e3_student_jobs(submit, plan, root, prep, f), "memoryless": False}
 
 
 def _tests(fitted: list[dict], prefix: str) -> list[dict]:
@@ -288,7 +343,7 @@ def _tests(fitted: list[dict], prefix: str) -> list[dict]:
 
 def _seed_metrics(plan: AblationPlan, done: dict, keys: dict, inasy: dict, variant: str) -> dict[str, float]:
     """One root seed's value of every metric for ``variant`` (means over its networks or runs)."""
-    per10k, per100k = 10_000 / plan.short_test_steps, 100_000 / plan.e3_test_steps
+    per10k = 10_000 / plan.short_test_steps
     f = variant_fields(variant)
     if keys["memoryless"]:
         e1_fits = [done[k] for k in keys["E1"]]
@@ -312,19 +367,13 @@ def _seed_metrics(plan: AblationPlan, done: dict, keys: dict, inasy: dict, varia
          "E1 INASY collisions per 10k": mean(teacher_e1, "collisions", per10k),
          "E2 collisions per 10k": mean(student_e2, "collisions", per10k),
          "E2 INASY collisions per 10k": mean(teacher_e2, "collisions", per10k),
-         "E3 captures per 100k": mean(e3, "captures", per100k),
-         "E3 collisions per 100k": mean(e3, "collisions", per100k),
-         "E3 INASY captures per 100k": mean(teacher_e3, "captures", per100k),
-         "E3 INASY collisions per 100k": mean(teacher_e3, "collisions", per100k),
+         **e3_metrics(plan, e3, teacher_e3),
          "E1 roughness (deg/step)": mean(student_e1, "roughness"),
          "E1 shadow teacher's roughness on the student's path (deg/step)": mean(student_e1, "roughness_teacher_shadow"),
          "E1 INASY roughness (deg/step)": mean(teacher_e1, "roughness"),
          "E1 coverage": mean(student_e1, "coverage"), "E2 coverage": mean(student_e2, "coverage"),
          "NMSE in-sample (targets fitted)": mean(e1_fits, "nmse"),
          "NMSE held out (second demo's commands)": mean(e1_fits, "nmse_heldout")}
-    if all("diagnosis" in r for r in e3 + teacher_e3):   # why (app.loop.diagnosis); jobs cached before it lack it
-        m.update(per_run_metrics([r["diagnosis"] for r in e3], "E3", per100k))
-        m.update(per_run_metrics([r["diagnosis"] for r in teacher_e3], "E3 INASY", per100k))
     if all(fit.get("nmse_heldout_targets") is not None for fit in e1_fits):
         m["NMSE held out (second demo's targets of the kind fitted)"] = mean(e1_fits, "nmse_heldout_targets")
     for c in CONFIGS[1:]:
@@ -338,6 +387,20 @@ def _seed_metrics(plan: AblationPlan, done: dict, keys: dict, inasy: dict, varia
             m[f"timescales: E2 collisions {a} - {b}"] = e2[a] - e2[b]
             m[f"timescales: NMSE in-sample {a} - {b}"] = nm[a] - nm[b]
             m[f"timescales: NMSE held out {a} - {b}"] = held[a] - held[b]
+    return m
+
+
+def e3_metrics(plan: AblationPlan, students: list[dict], teachers: list[dict]) -> dict[str, float]:
+    """E3 captures and collisions per 100k of the students' tests and of INASY's runs (means over
+    them), and where every run has it the measures that say why (``app.loop.diagnosis``)."""
+    per100k = 100_000 / plan.e3_test_steps
+    m = {}
+    for prefix, runs in (("E3", students), ("E3 INASY", teachers)):
+        for what in ("captures", "collisions"):
+            m[f"{prefix} {what} per 100k"] = float(np.mean([r[what] for r in runs])) * per100k
+    if all("diagnosis" in r for r in students + teachers):   # jobs cached before it lack it
+        m.update(per_run_metrics([r["diagnosis"] for r in students], "E3", per100k))
+        m.update(per_run_metrics([r["diagnosis"] for r in teachers], "E3 INASY", per100k))
     return m
 
 

@@ -45,13 +45,14 @@ def _table(rows: list[dict], names: tuple[str, ...], source: str, first: str = "
     return lines
 
 
-def _time(table: dict[str, Any]) -> str:
-    """The wall time of every launch into the folder (runs/launches.json), this one's apart."""
+def _time(table: dict[str, Any], ledger: str = "runs/launches.json", of: str = "") -> str:
+    """The wall time of every launch into the folder (``ledger``), this one's apart; ``of``: what
+    the launches were, where the folder's ledger counts one kind ("of a factorial ")."""
     launches = table.get("launches") or [{"seconds": table["seconds"]}]
     if len(launches) == 1:
         return f"{table['seconds']} s of wall time in one launch"
-    return (f"{table['total_seconds']} s of wall time over the {len(launches)} launches into this folder "
-            f"(runs/launches.json; this last one {table['seconds']} s, {table.get('new_jobs', 0)} new jobs)")
+    return (f"{table['total_seconds']} s of wall time over the {len(launches)} launches {of}into this folder "
+            f"({ledger}; this last one {table['seconds']} s, {table.get('new_jobs', 0)} new jobs)")
 
 
 def verdicts_section(table: dict[str, Any]) -> list[str]:

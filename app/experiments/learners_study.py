@@ -30,7 +30,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from app.experiments.ablation import _collect, bootstrap_interval, resampler
+from app.experiments.ablation import collect, bootstrap_interval, resampler
 from app.experiments.jobcache import JobCache, record_launch
 from app.experiments.learner_trials import learner_trial
 from app.experiments.learners_grid import TUNING_SEEDS, tuned_params
@@ -134,7 +134,7 @@ def prepare(out: Path, plan: LearnersPlan, seeds: Sequence[int], executor: Execu
                 demo_seed=role_seed(root, f"demo {world}", 0), out_dir=str(sub), label_samples=plan.label_samples,
                 teacher_params={"escape_side_after_capture": 0.0},
                 second_demo_seed=role_seed(root, f"second demo {world}", 0))
-    done = _collect(jobs, "teachers", tell, cache)
+    done = collect(jobs, "teachers", tell, cache)
     return {(root, world): done[f"{root} {world} {teaching}"] for root in seeds for world in ("E1", "E3")}
 
 
@@ -220,7 +220,7 @@ def run_learners(out_dir: str | Path, plan: LearnersPlan, seeds: Sequence[int], 
         return key
 
     keys = {(root, n): row_jobs(submit, plan, root, prep, ROWS[n]) for root in seeds for n in names}   # seed by seed
-    done = _collect(jobs, "trials", tell, cache)
+    done = collect(jobs, "trials", tell, cache)
     per_seed = {(root, n): seed_metrics(plan, done, keys[root, n]) for n in names for root in seeds}
     table = summarise(plan, names, per_seed, seeds)
     table.update(seconds=round(time.perf_counter() - started, 1), jobs=len(jobs), new_jobs=cache.stored, command=command)

@@ -19,7 +19,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from app.experiments.ablation import _collect
+from app.experiments.ablation import collect
 from app.experiments.jobcache import JobCache
 from app.experiments.learner_trials import learner_trial
 from app.experiments.learners_grid import BASE, GRID
@@ -54,7 +54,7 @@ def run_tuning(out_dir: str | Path, plan: LearnersPlan, seeds: Sequence[int], ex
                     if key not in jobs:
                         jobs[key] = cache.get(key) or executor.submit(
                             learner_trial, {"learner": learner, "params": {**fixed, **point}}, **kwargs)
-    done = _collect(jobs, "tuning", tell, cache)
+    done = collect(jobs, "tuning", tell, cache)
     table: dict[str, Any] = {"seeds": list(seeds), "plan": {k: getattr(plan, k) for k in
                                                             ("learn_e1_steps", "learn_e3_steps", "demo_steps", "washout")},
                              "criterion": "mean held-out NMSE over E1 and E3 and the tuning seeds (lowest wins)",

@@ -25,7 +25,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from app.experiments.ablation import _collect, bootstrap_interval, resampler
+from app.experiments.ablation import collect, bootstrap_interval, resampler
 from app.experiments.jobcache import JobCache, record_launch
 from app.experiments.localization import LocalizationPlan, REPRESENTATIONS, decode_world, world_key
 from app.seeds import role_seed
@@ -102,7 +102,7 @@ def run_localization(out_dir: str | Path, plan: LocalizationPlan, seeds: Sequenc
             key = json.dumps(["driver", root, trained, driving], sort_keys=True)
             prep_jobs[key] = prep_cache.get(key) or executor.submit(
                 prepare_driver, trained, fields, root=root, out_dir=str(out / "runs" / f"seed_{root}"))
-    drivers = {(r["world"], json.loads(k)[1]): r for k, r in _collect(prep_jobs, "drivers", tell, prep_cache).items()}
+    drivers = {(r["world"], json.loads(k)[1]): r for k, r in collect(prep_jobs, "drivers", tell, prep_cache).items()}
     cache = JobCache(out / "runs" / "jobs")
     jobs = {}
     for i, root in enumerate(seeds):
@@ -110,7 +110,7 @@ def run_localization(out_dir: str | Path, plan: LocalizationPlan, seeds: Sequenc
             key = json.dumps(["decode", root, world, trained, fields], sort_keys=True)
             jobs[key] = cache.get(key) or executor.submit(decode_world, world, drivers[trained, root]["driver"], fields,
                                                           root=root, figure=i == 0)
-    done = {tuple(json.loads(k)[1:3]): r for k, r in _collect(jobs, "worlds", tell, cache).items()}
+    done = {tuple(json.loads(k)[1:3]): r for k, r in collect(jobs, "worlds", tell, cache).items()}
     table = summarise(plan, seeds, worlds, done)
     table["drivers"] = [{"root": root, "world": w, "nmse": r["nmse"], "demo_collisions": r["demo_collisions"]}
                         for (w, root), r in sorted(drivers.items(), key=lambda kv: (kv[0][1], kv[0][0]))]

@@ -56,23 +56,30 @@ def change(name: str) -> Change:
     raise ValueError(f"unknown change {name!r}; known: {', '.join(c.name for c in CHANGES)}")
 
 
+def with_changes(plan: Plan, names, method: str) -> Plan:
+    """``plan`` under the paper's method with the changes ``names`` made: each named change's lab
+    fields, every other change's paper fields; ``method`` names the result. Raises ValueError
+    naming an unknown change."""
+    on = {change(name).name for name in names}
+    fields: dict[str, Any] = {}
+    for c in CHANGES:
+        fields.update(c.lab if c.name in on else c.paper)
+    return replace(plan, **fields, method=method)
+
+
 def method_plan(plan: Plan, method: str) -> Plan:
     """``plan`` under ``method``: "paper", "lab", "paper+CHANGE" (one change added to the paper's
     method) or "lab-CHANGE" (one removed from the lab's). Step and network counts and the root
     seed stay ``plan``'s."""
+    every = [c.name for c in CHANGES]
     if method in METHODS:
-        base, toggled = method, None
-    elif method.startswith("paper+"):
-        base, toggled = "paper", change(method.removeprefix("paper+"))
-    elif method.startswith("lab-"):
-        base, toggled = "lab", change(method.removeprefix("lab-"))
-    else:
-        raise ValueError(f"unknown method {method!r}: paper, lab, paper+CHANGE or lab-CHANGE")
-    fields: dict[str, Any] = {}
-    for c in CHANGES:
-        own = c.paper if base == "paper" else c.lab
-        fields.update((c.lab if base == "paper" else c.paper) if c is toggled else own)
-    return replace(plan, **fields, method=method)
+        return with_changes(plan, every if method == "lab" else [], method)
+    if method.startswith("paper+"):
+        return with_changes(plan, [change(method.removeprefix("paper+")).name], method)
+    if method.startswith("lab-"):
+        removed = change(method.removeprefix("lab-")).name
+        return with_changes(plan, [name for name in every if name != removed], method)
+    raise ValueError(f"unknown method {method!r}: paper, lab, paper+CHANGE or lab-CHANGE")
 
 
 def describe(plan: Plan) -> list[str]:

@@ -6,6 +6,8 @@ rewritten (atomically). A folder is recognised by what it holds:
 
 - ``ablation.json``: a ``recna study ablation`` folder (``ablation.json`` gains its verdicts,
   ``ablation.md`` is rewritten);
+- ``factorial.json``: a ``recna study ablation --factors`` folder (``factorial.md`` is rewritten;
+  a folder may hold it beside ``ablation.json``);
 - ``seeds.json``: a ``recna reproduce --seeds`` folder (each ``seed_S`` as below, then
   ``seeds.md``, ``seeds.json`` and ``verdicts.json``);
 - ``results.json`` with ``methods``: a ``recna reproduce`` folder (each ``<method>/results.json``
@@ -66,16 +68,23 @@ def rerender_ablation(folder: Path) -> None:
 
 def rerender(folder: Path) -> str:
     """Re-render one folder (its kind recognised by its files); a line saying what was done."""
+    factorial = (folder / "factorial.json").exists()
+    if factorial:
+        from app.experiments.factorial_report import write_factorial
+
+        write_factorial(folder, json.loads((folder / "factorial.json").read_text()))
     if (folder / "ablation.json").exists():
         rerender_ablation(folder)
-        return f"{folder}: ablation.md and ablation.json's verdicts re-rendered"
+        return f"{folder}: ablation.md and ablation.json's verdicts" + (" and factorial.md" if factorial else "") + " re-rendered"
+    if factorial:
+        return f"{folder}: factorial.md re-rendered"
     if (folder / "seeds.json").exists():
         rerender_seeds(folder)
         return f"{folder}: every seed's reports, seeds.md, seeds.json and verdicts.json re-rendered"
     if (folder / "results.json").exists() and "methods" in json.loads((folder / "results.json").read_text()):
         rerender_reproduce(folder)
         return f"{folder}: every method's report and results re-rendered"
-    raise ValueError(f"{folder}: no ablation.json, seeds.json or side-by-side results.json to re-render")
+    raise ValueError(f"{folder}: no ablation.json, factorial.json, seeds.json or side-by-side results.json to re-render")
 
 
 def main(argv: list[str]) -> int:

@@ -1,4 +1,8 @@
-"""``recna study ablation --seeds S1,S2,... --out DIR``: what each of the lab's changes buys."""
+"""``recna study ablation --seeds S1,S2,... --out DIR``: what each of the lab's changes buys.
+
+With ``--factors F1,F2,...`` a full factorial of those factors in E3 instead
+(``app.experiments.factorial``: DIR/factorial.md and factorial.json; the same job cache).
+"""
 
 from __future__ import annotations
 
@@ -14,7 +18,8 @@ from app.output import StageBars, emit
 NAME = "ablation"
 HELP = ("The paper's method, the lab's, each change alone and the memory controls (memoryless, features-only, "
         "delay lines), over root seeds; "
-        "writes DIR/ablation.md and DIR/ablation.json with 95 % intervals.")
+        "writes DIR/ablation.md and DIR/ablation.json with 95 % intervals. With --factors: a full factorial "
+        "of those factors in E3 (DIR/factorial.md, factorial.json; the same job cache).")
 
 SHOWN = ("E1 collisions per 10k", "E2 collisions per 10k", "E3 captures per 100k", "E3 collisions per 100k")
 
@@ -33,6 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="steps of each E3 test (default 100000)")
     parser.add_argument("--variants", default=None, metavar="V1,V2,...",
                         help="run only these variants (default: every one; paper and lab always among them)")
+    parser.add_argument("--factors", default=None, metavar="F1,F2,...",
+                        help="a full factorial of these factors in E3 instead of the variants: escape-side, drift, "
+                             "learner (labels + input-scaling + hard-turns) or one of those three; main effects and "
+                             "two-way interactions paired by root seed (DIR/factorial.md, factorial.json)")
     parser.add_argument("--no-timescales", action="store_true",
                         help="fit RECNA1 alone, not RECNA2 and RECNA3 (no paired timescale metrics)")
     parser.add_argument("--workers", type=positive_int, default=None, help="local worker processes (default: one per core)")
@@ -54,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
             plan = replace(plan, **{name: getattr(args, option)})
     if args.no_timescales:
         plan = replace(plan, timescales=False)
+    if args.factors is not None:
+        return _run_factorial(args, plan, seeds)
     variants = check_option("--variants", _variants, args.variants) if args.variants else VARIANTS
     with StageBars(enabled=False if args.json else None) as bars, open_executor(args.scheduler, args.workers) as executor:
         table = run_ablation(args.out, plan, seeds, executor, variants=variants, variant_seeds=args.variant_seeds,
@@ -67,11 +78,37 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Options of the variants that a factorial (E3 only, every cell under every seed) has no use for.
+NOT_WITH_FACTORS = ("variants", "variant_seeds", "networks", "no_timescales")
+
+
+def _run_factorial(args: argparse.Namespace, plan, seeds: list[int]) -> int:
+    from app.experiments.factorial import parse_factors, run_factorial
+
+    factors = check_option("--factors", parse_factors, args.factors)
+    for option in NOT_WITH_FACTORS:
+        if getattr(args, option) not in (None, False):
+            raise UsageError(f"--{option.replace('_', '-')} does not apply with --factors (E3 only, every cell "
+                             "under every root seed)")
+    with StageBars(enabled=False if args.json else None) as bars, open_executor(args.scheduler, args.workers) as executor:
+        table = run_factorial(args.out, plan, seeds, executor, factors=factors, progress=bars, command=_command(args))
+    lines = [f"wrote {args.out}/factorial.md and factorial.json: {len(table['cells'])} cells, root seeds "
+             f"{', '.join(map(str, seeds))}, {table['jobs']} jobs in {table['seconds']} s"]
+    for row in table["cells"]:
+        parts = [f"{name} {row['metrics'][name]['mean']:.2f}" for name in SHOWN[2:]]
+        lines.append(f"  {row['name']}: " + ", ".join(parts))
+    met = table["target_met_by_paper_learner"]
+    lines.append("  target (>= 0.9 x the teachers' captures, <= 2 x their collisions) met with the paper's learner by: "
+                 + (", ".join(met) if met else "no cell"))
+    emit({"out": args.out, "quick": args.quick, **table}, "\n".join(lines), as_json=args.json)
+    return 0
+
+
 def _command(args: argparse.Namespace) -> str:
     """The command line that makes this table (recorded in it)."""
     parts = ["recna study ablation", f"--seeds {args.seeds}", f"--out {args.out}"]
     parts += ["--quick"] if args.quick else []
-    for option in ("variant_seeds", "networks", "e3_networks", "e3_steps", "variants", "workers", "scheduler"):
+    for option in ("factors", "variant_seeds", "networks", "e3_networks", "e3_steps", "variants", "workers", "scheduler"):
         if getattr(args, option) is not None:
             parts.append(f"--{option.replace('_', '-')} {getattr(args, option)}")
     parts += ["--no-timescales"] if args.no_timescales else []

@@ -47,6 +47,10 @@ ROLES: dict[str, int] = {
     "behaviours test": 105,       # (b,): b's closed-loop test; every readout of b meets the same stream
     "behaviours shadow": 106,     # (b,): the supervisor shadowing that test
     "behaviours switch": 107,     # (a, b): the switch from a to b
+    "behaviours test unseen": 108,    # (b,): b's closed-loop test in a world it was not trained in
+    "behaviours shadow unseen": 109,  # (b,): the supervisor shadowing that test
+    "behaviours sensings": 115,   # (b, w): the shadow's fresh sensings for its mean command, w = crc32 of the world
+    "behaviours spread": 116,     # (b, k): the k-th test stream of b's run-to-run spread (docs/studies/behaviours_nmse.py)
     # recna study localization (app/experiments/localization*.py); w = crc32 of a world's name
     "localization learn": 110,    # (w,): the INASY teacher learning in world w (the driver's teacher)
     "localization demo": 111,     # (w,): its demonstration, which the RECNA driver is fitted on

@@ -132,7 +132,7 @@ FIT_DEFAULT_READERS = {"app/experiments/plan.py": "Plan", "app/experiments/behav
                        "app/lab/work.py": "FitSpec"}
 #: class -> fields it sets to its own value on purpose: the behaviours study's labels average 4
 #: sensings, not 16, so that the study fits in 10 minutes (StudyPlan's docstring).
-OWN_VALUES = {"StudyPlan": {"label_samples"}}
+OWN_VALUES: dict[str, set[str]] = {}
 
 
 def test_the_fitting_defaults_are_typed_in_one_place():
@@ -154,4 +154,3 @@ def test_the_fitting_defaults_are_typed_in_one_place():
     for plan in (Plan(), StudyPlan(), FitSpec()):
         shared = names & {f.name for f in fields(plan)} - OWN_VALUES.get(type(plan).__name__, set())
         assert shared and all(getattr(plan, n) == getattr(LAB_FIT, n) for n in shared), (plan, shared)
-    assert StudyPlan().label_samples != LAB_FIT.label_samples  # the study's own, cut for time (documented)

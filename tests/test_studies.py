@@ -28,6 +28,10 @@ def load(name):
     ("teacher_spread", ["--teachers", "2", "--learn-steps-e1", "300", "--learn-steps-e3", "300", "--tests", "1",
                         "--test-steps", "200", "--scales", "1,2", "--teacher-param", "drift_std_deg=0.5"],
      "| E3 | 600 | {\"drift_std_deg\": 0.5} | 2 (0-1) |"),
+    ("behaviours_nmse", ["--seeds", "1", "--behaviours", "follow-left:60", "--variants", "400:2", "--size", "30",
+                         "--test-steps", "200", "--mean-samples", "2"], '"floor"'),
+    ("behaviours_nmse", ["--seeds", "1", "--behaviours", "follow-left:60", "--spread", "200", "--streams", "2",
+                         "--demo-steps", "400", "--size", "30"], '"cv"'),
 ])
 def test_study_runs(name, argv, expect, tmp_path, capsys):
     load(name).main(argv + ["--cache", str(tmp_path), "--workers", "1"])

@@ -1,9 +1,9 @@
 """The report of ``recna study behaviours``: behaviours.md, behaviours.json and behaviours.png.
 
-Summaries over seeds: the mean and the SD over seeds (n - 1). A readout's task measure relative
-to solo is the ratio of its mean over seeds to the same behaviour's solo mean; a reservoir size
-holds k behaviours when, for every behaviour of the first k, that ratio is at least
-:data:`HOLD_RATIO`, and it holds every smaller set too.
+Capacity is judged by :mod:`app.experiments.behaviours_capacity` (95 % bootstrap intervals over
+root seeds, paired, ``verdicts.py``): per size, setting and k, each of the first k behaviours'
+task measure relative to solo against ``plan.hold_ratio``. The other tables give the mean and
+the SD over seeds (n - 1).
 """
 
 from __future__ import annotations
@@ -16,14 +16,14 @@ from typing import Any
 import numpy as np
 
 from app.behaviours import parse_behaviour
+from app.experiments.behaviours_capacity import capacity_curve, floor, holds_up_to
 from recna_files.fileio import atomic_write_bytes
 
-#: Task measures may fall to this fraction of solo before a set of behaviours counts as not held.
-HOLD_RATIO = 0.8
-MEASURES = ("task", "collisions_per_10k", "nmse_vs_supervisor")
+MEASURES = ("task", "collisions_per_10k", "nmse_vs_supervisor", "nmse_vs_supervisor_single", "wall_mean", "wall_sd")
+SETTINGS = ("trained", "unseen")
 
 
-def _stats(values: list[float]) -> tuple[float, float]:
+def _stats(values: list) -> tuple[float, float]:
     array = np.asarray([v for v in values if v is not None], dtype=np.float64)
     if array.size == 0:
         return float("nan"), float("nan")
@@ -31,92 +31,34 @@ def _stats(values: list[float]) -> tuple[float, float]:
 
 
 def summarise(study: dict[str, Any]) -> dict[str, Any]:
-    """Per (size, readout, k, behaviour): mean and SD of each measure; relative tasks; capacity."""
-    rows = study["rows"]
-    names = study["behaviours"]
-    sizes = sorted({r["size"] for r in rows})
-    cells: dict[tuple, dict[str, Any]] = {}
-    for key in {(r["size"], r["readout"], r["k"], r["behaviour"]) for r in rows}:
-        chosen = [r for r in rows if (r["size"], r["readout"], r["k"], r["behaviour"]) == key]
-        cell = {}
-        for m in MEASURES + ("wall_mean", "wall_sd"):
-            if m in chosen[0]:
-                cell[m] = _stats([r[m] for r in chosen])
-        cell["task_by_seed"] = {r["seed"]: r["task"] for r in chosen}
-        cells[key] = cell
-    curves = []
-    capacity = {}
-    for size in sizes:
-        held = 0
-        for k in range(1, len(names) + 1):
-            ratios, separate = {}, {}
-            for name in names[:k]:
-                solo = cells[(size, "solo", 1, name)]["task"][0]
-                ratios[name] = cells[(size, "shared", k, name)]["task"][0] / solo if solo > 0 else float("nan")
-                separate[name] = cells[(size, "separate", 1, name)]["task"][0] / solo if solo > 0 else float("nan")
-            by_seed = _relative_by_seed(cells, size, k, names[:k])
-            shared_cells = [cells[(size, "shared", k, n)] for n in names[:k]]
-            solo_cells = [cells[(size, "solo", 1, n)] for n in names[:k]]
-            curve = {"size": size, "k": k, "relative_task": ratios, "relative_task_separate": separate,
-                     "relative_task_mean": float(np.mean(list(ratios.values()))),
-                     "relative_task_seed_sd": _stats(by_seed)[1],
-                     "worst_relative_task": float(min(ratios.values())),
-                     "collisions_per_10k": float(np.mean([c["collisions_per_10k"][0] for c in shared_cells])),
-                     "collisions_per_10k_solo": float(np.mean([c["collisions_per_10k"][0] for c in solo_cells])),
-                     "nmse_vs_supervisor": float(np.mean([c["nmse_vs_supervisor"][0] for c in shared_cells])),
-                     "nmse_vs_supervisor_solo": float(np.mean([c["nmse_vs_supervisor"][0] for c in solo_cells])),
-                     "collisions_seed_sd": float(np.mean([c["collisions_per_10k"][1] for c in shared_cells])),
-                     "nmse_seed_sd": float(np.mean([c["nmse_vs_supervisor"][1] for c in shared_cells]))}
-            curves.append(curve)
-            if held == k - 1 and all(r >= HOLD_RATIO for r in ratios.values()):
-                held = k
-        capacity[size] = held
-    return {"cells": cells, "curves": curves, "capacity": capacity}
-
-
-def _relative_by_seed(cells, size: int, k: int, names: list[str]) -> list[float]:
-    """Per seed, the mean over ``names`` of shared/solo task (where solo is positive)."""
-    seeds = cells[(size, "solo", 1, names[0])]["task_by_seed"].keys()
-    out = []
-    for seed in seeds:
-        ratios = [cells[(size, "shared", k, n)]["task_by_seed"][seed] / cells[(size, "solo", 1, n)]["task_by_seed"][seed]
-                  for n in names if cells[(size, "solo", 1, n)]["task_by_seed"][seed] > 0]
-        if ratios:
-            out.append(float(np.mean(ratios)))
-    return out
-
-
-def pair_check(summary: dict[str, Any], size: int, pair: list[str]) -> list[dict[str, Any]]:
-    """The two-behaviour numbers: each of ``pair`` in one readout of ``size`` units against solo
-    (task within 20 %; collisions at most solo's mean plus its SD over seeds)."""
-    out = []
-    for name in pair:
-        shared = summary["cells"][(size, "shared", 2, name)]
-        solo = summary["cells"][(size, "solo", 1, name)]
-        ratio = shared["task"][0] / solo["task"][0] if solo["task"][0] > 0 else float("nan")
-        out.append({"behaviour": name, "measure": parse_behaviour(name).task_measure,
-                    "shared": shared["task"], "solo": solo["task"], "ratio": ratio,
-                    "task_held": bool(ratio >= HOLD_RATIO),
-                    "collisions_shared": shared["collisions_per_10k"], "collisions_solo": solo["collisions_per_10k"],
-                    "collisions_held": bool(shared["collisions_per_10k"][0]
-                                            <= solo["collisions_per_10k"][0] + solo["collisions_per_10k"][1])})
-    return out
+    """Cells (mean, SD over seeds per size, readout, k, behaviour, setting), the capacity curves
+    with their verdicts, each size's summary and the floor."""
+    rows, names, ratio = study["rows"], study["behaviours"], study["plan"]["hold_ratio"]
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["size"], r["readout"], r["k"], r["behaviour"], r["setting"]), []).append(r)
+    cells = {key: {m: _stats([r.get(m) for r in chosen]) for m in MEASURES if m in chosen[0]} | {"n": len(chosen)}
+             for key, chosen in groups.items()}
+    sizes = sorted({r["size"] for r in rows if r["size"] is not None})
+    curves = [point for size in sizes for setting in SETTINGS
+              for point in capacity_curve(rows, names, size, setting, ratio)]
+    capacity = {setting: {size: holds_up_to([p for p in curves if p["size"] == size and p["setting"] == setting])
+                          for size in sizes} for setting in SETTINGS}
+    floors = [entry for size in sizes for setting in SETTINGS for entry in floor(rows, names, size, setting, ratio)]
+    return {"cells": cells, "curves": curves, "capacity": capacity, "floor": floors, "sizes": sizes}
 
 
 def write_report(out: Path, study: dict[str, Any]) -> dict[str, Any]:
-    """Write the three files; return what the command prints (capacity, the pair, file names)."""
+    """Write the three files; return what the command prints (the capacity per size, file names)."""
     summary = summarise(study)
-    names = study["behaviours"]
-    sizes = sorted(summary["capacity"])
-    focus = 400 if 400 in sizes else sizes[len(sizes) // 2]
-    pair = pair_check(summary, focus, names[:2]) if len(names) >= 2 else []
-    figure = _figure(out, summary, sizes)
-    extra = {"capacity": {str(s): c for s, c in summary["capacity"].items()}, "focus_size": focus,
-             "pair": pair, "curves": summary["curves"], "figure": figure}
-    payload = {**study, **extra}
-    atomic_write_bytes(out / "behaviours.json", json.dumps(payload, indent=1, default=_plain).encode())
-    atomic_write_bytes(out / "behaviours.md", _markdown(study, summary, focus, pair, figure).encode())
-    return extra
+    figure = _figure(out, summary, study["plan"]["hold_ratio"])
+    extra = {"capacity": {setting: {str(s): c for s, c in by.items()} for setting, by in summary["capacity"].items()},
+             "curves": summary["curves"], "floor": summary["floor"], "figure": figure,
+             "cells": [{"size": k[0], "readout": k[1], "k": k[2], "behaviour": k[3], "setting": k[4], **v}
+                       for k, v in sorted(summary["cells"].items(), key=lambda kv: str(kv[0]))]}
+    atomic_write_bytes(out / "behaviours.json", json.dumps({**study, **extra}, indent=1, default=_plain).encode())
+    atomic_write_bytes(out / "behaviours.md", _markdown(study, summary, figure).encode())
+    return {k: extra[k] for k in ("capacity", "figure")}
 
 
 def _plain(value):
@@ -130,57 +72,97 @@ def _fmt(pair: tuple[float, float], digits: int = 3) -> str:
     return "-" if np.isnan(mean) else f"{mean:.{digits}g} ({sd:.2g})"
 
 
-def _markdown(study, summary, focus: int, pair, figure: str | None) -> str:
-    plan = study["plan"]
-    names = study["behaviours"]
+def _interval(entry: dict) -> str:
+    value = "-" if entry["value"] is None else f"{entry['value']:.2f}"
+    if entry["interval"] is None:
+        return value
+    low, high = entry["interval"]
+    word = "" if "ratio" in entry["tested"] else " (diff.)"
+    return f"{value} [{low:.2f}, {high:.2f}]{word}"
+
+
+def _markdown(study, summary, figure: str | None) -> str:
+    plan, names = study["plan"], study["behaviours"]
+    focus = plan["focus_size"]
+    unseen = ", ".join(f"{a} -> {b}" for a, b in plan["unseen_worlds"])
     lines = ["# How many behaviours can one reservoir learn?", "",
              f"`recna study behaviours`: behaviours {', '.join(names)} (added in this order); reservoir sizes "
-             f"{', '.join(map(str, sorted(summary['capacity'])))}; root seeds {', '.join(map(str, plan['seeds']))}; "
+             f"{', '.join(map(str, summary['sizes']))}; root seeds {', '.join(map(str, plan['seeds']))} at {focus} "
+             f"units" + (f", the first {plan['other_seeds']} at the other sizes" if plan["other_seeds"] else "") + "; "
              f"{plan['demo_steps']:,}-step demonstrations (labels averaged over {plan['label_samples']} sensings), "
-             f"{plan['test_steps']:,}-step closed-loop tests, context scale {plan['context_scale']:g}, input scaling "
-             f"{plan['input_scaling']:g}, student drift {plan['student_drift_deg']:g} degrees. "
-             f"Run time {study['seconds']} s.", "",
-             "Values are the mean over seeds with the SD over seeds in brackets. *shared*: one readout of the "
-             "first k behaviours; *separate*: one readout per behaviour on the same context reservoir; *solo*: "
-             "the behaviour learned alone by a reservoir of the same size without context inputs. Task measures: "
+             f"{plan['test_steps']:,}-step closed-loop tests in the behaviour's own world and in one it was not "
+             f"trained in ({unseen}), context scale {plan['context_scale']:g}, input scaling "
+             f"{plan['input_scaling']:g}, student drift {plan['student_drift_deg']:g} degrees.", "",
+             f"Command: `{study.get('command') or 'recna study behaviours'}`. Wall time {study['total_seconds']} s over "
+             f"{len(study['launches'])} launch(es) (this one {study['seconds']} s, {study['new_jobs']} new jobs).", "",
+             "*shared*: one readout of the first k behaviours; *separate*: one readout per behaviour on the same "
+             "context reservoir; *solo*: the behaviour learned alone by a reservoir of the same size without context "
+             "inputs; *supervisor*: the behaviour's own supervisor on the same test streams. Task measures: "
              + "; ".join(f"{n}: {parse_behaviour(n).task_measure}" for n in names) + ".", "",
              "## Capacity", "",
-             f"A size holds k behaviours when every one of the first k keeps at least {100 * HOLD_RATIO:.0f} % of "
-             "its solo task measure (mean over seeds), and it holds every smaller set.", "",
-             "| size | behaviours held |", "|---|---|"]
-    lines += [f"| {s} | {c} of {len(names)} |" for s, c in sorted(summary["capacity"].items())]
-    lines += ["", "## Task measure relative to solo, by the number of behaviours", "",
-              "| size | k | mean (SD over seeds) | worst behaviour | per behaviour (separate readout in brackets) | "
-              "collisions / 10k, shared vs solo | NMSE vs supervisor, shared vs solo |", "|---|---|---|---|---|---|---|"]
-    for c in summary["curves"]:
-        per = ", ".join(f"{n} {c['relative_task'][n]:.2f} ({c['relative_task_separate'][n]:.2f})"
-                        for n in c["relative_task"])
-        lines.append(f"| {c['size']} | {c['k']} | {c['relative_task_mean']:.2f} ({c['relative_task_seed_sd']:.2f}) | "
-                     f"{c['worst_relative_task']:.2f} | {per} | {c['collisions_per_10k']:.2f} vs "
-                     f"{c['collisions_per_10k_solo']:.2f} | {c['nmse_vs_supervisor']:.3f} vs "
-                     f"{c['nmse_vs_supervisor_solo']:.3f} |")
-    lines += ["", f"## Every behaviour at {focus} units", "",
-              "| behaviour | readout | k | task | collisions / 10k | NMSE vs supervisor | wall mean | wall SD |",
-              "|---|---|---|---|---|---|---|---|"]
-    for (size, readout, k, name), cell in sorted(summary["cells"].items(),
-                                                 key=lambda kv: (kv[0][0], names.index(kv[0][3]), kv[0][1], kv[0][2])):
-        if size != focus:
-            continue
-        lines.append(f"| {name} | {readout} | {k} | {_fmt(cell['task'])} | {_fmt(cell['collisions_per_10k'])} | "
-                     f"{_fmt(cell['nmse_vs_supervisor'])} | {_fmt(cell.get('wall_mean', (np.nan, 0)))} | "
-                     f"{_fmt(cell.get('wall_sd', (np.nan, 0)))} |")
-    if pair:
-        lines += ["", f"## Two behaviours in one {focus}-unit readout", "",
-                  "| behaviour | task measure | shared | solo | ratio | within 20 % | collisions / 10k shared vs solo | "
-                  "no more than solo + SD |", "|---|---|---|---|---|---|---|---|"]
-        for p in pair:
-            lines.append(f"| {p['behaviour']} | {p['measure']} | {_fmt(p['shared'])} | {_fmt(p['solo'])} | "
-                         f"{p['ratio']:.2f} | {'yes' if p['task_held'] else 'no'} | {_fmt(p['collisions_shared'])} vs "
-                         f"{_fmt(p['collisions_solo'])} | {'yes' if p['collisions_held'] else 'no'} |")
+             f"Each behaviour's task measure relative to solo (ratio of the means over root seeds, paired) with its "
+             f"95 % bootstrap interval; **holds k**: every one of the first k intervals lies above "
+             f"{plan['hold_ratio']:g}; **fails**: one lies below; else **unresolved**. (diff.): solo's interval "
+             f"touches 0, judged on shared - {plan['hold_ratio']:g} x solo against 0.", "",
+             "| size | seeds | trained world: holds | first fail | unresolved k | unseen world: holds | first fail | "
+             "unresolved k |", "|---|---|---|---|---|---|---|---|"]
+    for size in summary["sizes"]:
+        c = [summary["capacity"][s][size] for s in SETTINGS]
+        seeds = next((p["seeds"] for p in summary["curves"] if p["size"] == size), [])
+        lines.append(f"| {size} | {len(seeds)} | " + " | ".join(
+            f"{x['holds']} of {x['tested']} | {x['first_fail'] or '-'} | {', '.join(map(str, x['unresolved'])) or '-'}"
+            for x in c) + " |")
+    for setting in SETTINGS:
+        lines += ["", f"### The curve, {setting} world", "", "| size | k | verdict | each behaviour / solo [95 %] |",
+                  "|---|---|---|---|"]
+        for p in (p for p in summary["curves"] if p["setting"] == setting):
+            per = "; ".join(f"{q['behaviour']} {_interval(q)}" for q in p["parts"])
+            lines.append(f"| {p['size']} | {p['k']} | {p['verdict']} | {per} |")
+    lines += _floor_lines(summary, plan)
+    lines += _nmse_lines(summary, names)
+    lines += ["", f"## Every behaviour at {focus} units, trained world", "",
+              "Mean (SD over seeds). NMSE against the supervisor's mean command over fresh sensings of the student's "
+              "own states, and against its command on the one sensing the student acted on.", "",
+              "| behaviour | readout | k | task | collisions / 10k | NMSE vs mean command | NMSE vs one sensing | "
+              "wall mean | wall SD |", "|---|---|---|---|---|---|---|---|---|"]
+    for (size, readout, k, name, setting), cell in sorted(
+            summary["cells"].items(), key=lambda kv: (names.index(kv[0][3]), kv[0][1], kv[0][2])):
+        if size in (focus, None) and setting == "trained":
+            lines.append(f"| {name} | {readout} | {k} | {_fmt(cell['task'])} | {_fmt(cell['collisions_per_10k'])} | "
+                         f"{_fmt(cell['nmse_vs_supervisor'])} | {_fmt(cell['nmse_vs_supervisor_single'])} | "
+                         f"{_fmt(cell.get('wall_mean', (np.nan, 0)))} | {_fmt(cell.get('wall_sd', (np.nan, 0)))} |")
     lines += _switch_lines(study, plan)
     if figure:
-        lines += ["", f"![measures against the number of behaviours]({figure})"]
+        lines += ["", f"![the worst behaviour's task measure / solo against k]({figure})"]
     return "\n".join(lines) + "\n"
+
+
+def _floor_lines(summary, plan) -> list[str]:
+    lines = ["", "## The floor: solo students against their supervisors", "",
+             f"Each behaviour's solo task measure / its supervisor's on the same test streams [95 %], against "
+             f"{plan['hold_ratio']:g}.", "", "| size | world | behaviour | supervisor | solo | solo / supervisor | verdict |",
+             "|---|---|---|---|---|---|---|"]
+    for f in summary["floor"]:
+        lines.append(f"| {f['size']} | {f['setting']} | {f['behaviour']} | {f['supervisor_mean']:.3g} | "
+                     f"{f['solo_mean']:.3g} | {_interval(f)} | {f['verdict']} |")
+    return lines
+
+
+def _nmse_lines(summary, names) -> list[str]:
+    lines = ["", "## Imitation: closed-loop NMSE against the supervisor (trained world)", "",
+             "Mean over behaviours of the mean over seeds; the supervisor row is the supervisor itself measured "
+             "the same way (its one-sensing commands against its mean command).", "",
+             "| size | readout | k | NMSE vs mean command | NMSE vs one sensing |", "|---|---|---|---|---|"]
+    keys = sorted({(size, readout, k) for (size, readout, k, _, setting) in summary["cells"] if setting == "trained"
+                   and readout in ("solo", "supervisor", "shared") and (readout != "shared" or k == len(names))},
+                  key=lambda key: (key[0] or 0, key[1], key[2]))
+    for size, readout, k in keys:
+        chosen = [summary["cells"][size, readout, k, n, "trained"] for n in names
+                  if (size, readout, k, n, "trained") in summary["cells"]]
+        lines.append(f"| {size or '-'} | {readout} | {k} | "
+                     f"{np.mean([c['nmse_vs_supervisor'][0] for c in chosen]):.3f} | "
+                     f"{np.mean([c['nmse_vs_supervisor_single'][0] for c in chosen]):.3f} |")
+    return lines
 
 
 def _switch_lines(study, plan) -> list[str]:
@@ -209,32 +191,30 @@ def _switch_lines(study, plan) -> list[str]:
     return lines
 
 
-def _figure(out: Path, summary, sizes) -> str | None:
+def _figure(out: Path, summary, ratio: float) -> str | None:
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:                      # the 'plots' extra is not installed
         return None
-    panels = (("relative_task_mean", "relative_task_seed_sd", "task measure / solo (mean over behaviours)"),
-              ("collisions_per_10k", "collisions_seed_sd", "collisions per 10,000 steps"),
-              ("nmse_vs_supervisor", "nmse_seed_sd", "NMSE vs supervisor (closed loop)"))
-    fig, axes = plt.subplots(1, 3, figsize=(14, 3.6))
-    for ax, (key, sd_key, title) in zip(axes, panels):
-        for size in sizes:
-            curve = [c for c in summary["curves"] if c["size"] == size]
-            ks = [c["k"] for c in curve]
-            ax.errorbar(ks, [c[key] for c in curve], yerr=[c[sd_key] for c in curve], marker="o", capsize=3,
-                        label=f"{size} units")
-            if key == "relative_task_mean":
-                ax.plot(ks, [np.mean(list(c["relative_task_separate"].values())) for c in curve], linestyle=":",
-                        color=ax.lines[-1].get_color())
-        if key == "relative_task_mean":
-            ax.axhline(HOLD_RATIO, color="grey", linewidth=0.8, linestyle="--")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
+    for ax, setting in zip(axes, SETTINGS):
+        for size in summary["sizes"]:
+            curve = [p for p in summary["curves"] if p["size"] == size and p["setting"] == setting]
+            if not curve:
+                continue
+            worst = [min(p["parts"], key=lambda q: np.inf if q["value"] is None else q["value"]) for p in curve]
+            values = [w["value"] if w["value"] is not None else np.nan for w in worst]
+            low = [w["interval"][0] if w["interval"] and "ratio" in w["tested"] else v for w, v in zip(worst, values)]
+            high = [w["interval"][1] if w["interval"] and "ratio" in w["tested"] else v for w, v in zip(worst, values)]
+            ks = [p["k"] for p in curve]
+            ax.errorbar(ks, values, yerr=[np.subtract(values, low), np.subtract(high, values)], marker="o",
+                        capsize=3, label=f"{size} units")
+        ax.axhline(ratio, color="grey", linewidth=0.8, linestyle="--")
         ax.set_xlabel("behaviours in one readout")
-        ax.set_title(title, fontsize=10)
-        ax.set_xticks(range(1, max(c["k"] for c in summary["curves"]) + 1))
-    axes[0].legend(fontsize=8, title="shared (dotted: separate)", title_fontsize=8)
+        ax.set_title(f"worst behaviour's task / solo [95 %], {setting} world", fontsize=10)
+    axes[0].legend(fontsize=8)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, bbox_inches="tight")
     plt.close(fig)

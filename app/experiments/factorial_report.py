@@ -8,6 +8,8 @@ from typing import Any
 
 from app.experiments.ablation_report import _digits, _time, cell
 from app.experiments.report import verdict_cell, verdict_mark
+
+LEARNER_FACTORS = ("learner", "labels", "input-scaling", "hard-turns")
 from recna_files.fileio import atomic_write_bytes
 
 WHY = ("target in view (fraction of steps)", "sightings per 100k", "sightings captured within 200 steps per 100k",
@@ -94,6 +96,12 @@ def _target_section(table: dict[str, Any]) -> list[str]:
     met = table["target_met_by_paper_learner"]
     lines += ["", ("With the paper's learner the target is met by: " + ", ".join(met) + ".") if met else
               "No cell with the paper's learner meets the target on these root seeds."]
+    learner = [e for e in table["simple_effects"] if e["factor"] in LEARNER_FACTORS]
+    if learner:
+        names = ("E3 captures per 100k", "E3 collisions per 100k")
+        lines += ["", "What the learner's changes add at each teacher-and-exploration setting (their simple effects, "
+                  "paired by root seed; from the table above):", "", *_header("simple effect", list(names))]
+        lines += [f"| {e['name']} | " + " | ".join(_effect(e["metrics"].get(m), m) for m in names) + " |" for e in learner]
     return lines
 
 

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from typing import Any, Iterable
 
 FORMS = ("paper", "common")
+#: Where ``spectral_radius`` is set: on W itself, or on the leaky update's Jacobian at the origin.
+RADIUS_OF = ("W", "jacobian")
 DTYPES = ("float32", "float64")
 
 Pools = tuple[tuple[float, float], ...]
@@ -38,6 +40,13 @@ class ESNConfig:
         x(t) = tanh(W_in u(t) + b), the same random nonlinear features of the current input and
         no memory at all. With a leak rate below 1 a zero W would still keep a memory (the leak),
         so that combination is refused.
+    radius_of : {"W", "jacobian"}
+        "W" (the default, this reading of the paper): rho(W) = ``spectral_radius``. "jacobian":
+        W is scaled instead so that the leaky update's Jacobian at the origin,
+        J = diag(1 - a) + diag(a) W (both forms), has rho(J) = ``spectral_radius``
+        (``reservoir.init.jacobian_scaled``). With every leak 1, J = W: the same network, bit for bit. A pool of
+        leak a contributes 1 - a to J's diagonal, so a radius below max(1 - a) is unreachable and
+        refused, and a radius equal to it gives W = 0.
     input_weight : float
         Nonzero input weights are +input_weight or -input_weight (paper: 0.2).
     input_density : float
@@ -65,6 +74,7 @@ class ESNConfig:
     bias_scaling: float = 0.0
     form: str = "paper"
     dtype: str = "float32"
+    radius_of: str = "W"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "pools", normalise_pools(self.pools))
@@ -85,6 +95,12 @@ class ESNConfig:
             raise ValueError(f"spectral_radius must be >= 0 (0 only for FEATURES-ONLY), got {self.spectral_radius!r}")
         if not _is_real(self.input_density) or not 0 <= self.input_density <= 1:
             raise ValueError(f"input_density must be in [0, 1], got {self.input_density!r}")
+        if self.radius_of not in RADIUS_OF:
+            raise ValueError(f"radius_of must be one of {', '.join(RADIUS_OF)}, got {self.radius_of!r}")
+        floor = max(1 - leak for _, leak in self.pools)
+        if self.radius_of == "jacobian" and self.spectral_radius < floor:
+            raise ValueError(f"spectral_radius {self.spectral_radius:g} on the Jacobian is below its leak floor "
+                             f"max(1 - a) = {floor:g} (pools {format_pools(self.pools)})")
         if self.form not in FORMS:
             raise ValueError(f"form must be one of {', '.join(FORMS)}, got {self.form!r}")
         if self.dtype not in DTYPES:

@@ -66,6 +66,35 @@ def recurrent_weights(rng: np.random.Generator, size: int, spectral_radius: floa
     return W * (spectral_radius / radius)
 
 
+def jacobian_scaled(W: np.ndarray, leak: np.ndarray, spectral_radius: float) -> np.ndarray:
+    """``s W`` with s >= 0 such that the leaky update's Jacobian at the origin,
+    J(s) = diag(1 - a) + s diag(a) W, has spectral radius ``spectral_radius`` (to 1e-12 relative).
+
+    rho(J(0)) = max(1 - a) and rho(J(s)) grows with s (for a dense Gaussian W; checked, not
+    assumed: the root is bracketed before it is solved, by ``scipy.optimize.brentq``). A radius
+    equal to max(1 - a) gives W = 0 (s = 0); every leak 1 gives s = ``spectral_radius`` / rho(W)."""
+    from scipy.optimize import brentq
+
+    if not W.any():
+        return W
+    base = np.diag(1.0 - leak)
+    scaled = leak[:, None] * W
+
+    def excess(s: float) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(base + s * scaled)))) - spectral_radius
+
+    low = excess(0.0)
+    if low > 1e-12:
+        raise ValueError(f"spectral radius {spectral_radius:g} is below the Jacobian's leak floor {low + spectral_radius:g}")
+    if low >= -1e-12:
+        return np.zeros_like(W)
+    high = spectral_radius / float(np.max(np.abs(np.linalg.eigvals(scaled))))
+    while excess(high) < 0:
+        high *= 2.0
+    s = brentq(excess, 0.0, high, xtol=1e-14, rtol=1e-13)
+    return s * W
+
+
 def input_weights(rng: np.random.Generator, size: int, input_dim: int, *, weight: float,
                   density: float, scaling: float) -> np.ndarray:
     """W_in with entries -weight, +weight, 0 with probabilities density/2, density/2, 1-density."""
@@ -84,10 +113,14 @@ def bias_vector(rng: np.random.Generator, size: int, scaling: float) -> np.ndarr
 def make_weights(config: ESNConfig, sequences: dict[str, np.random.SeedSequence]) -> Weights:
     """Draw W, W_in and b for ``config``, each from its component's generator."""
     generators = {name: np.random.default_rng(sequences[name]) for name in ("W", "W_in", "b")}
+    leak = leak_rates(config.pools, config.size)
+    W = recurrent_weights(generators["W"], config.size, config.spectral_radius)
+    if config.radius_of == "jacobian" and np.any(leak != 1):    # every leak 1: J = W, the same network
+        W = jacobian_scaled(W, leak, config.spectral_radius)
     return Weights(
-        W=recurrent_weights(generators["W"], config.size, config.spectral_radius),
+        W=W,
         W_in=input_weights(generators["W_in"], config.size, config.input_dim, weight=config.input_weight,
                            density=config.input_density, scaling=config.input_scaling),
         b=bias_vector(generators["b"], config.size, config.bias_scaling),
-        leak=leak_rates(config.pools, config.size),
+        leak=leak,
     )

@@ -52,8 +52,8 @@ class RobotParams:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.speed >= self.radius:
             raise ValueError(f"speed ({self.speed}) must be below the radius ({self.radius}) so a step cannot tunnel through a wall")
-        if self.noise_std < 0 or not 0 <= self.colour_noise <= 1:
-            raise ValueError("noise_std must be >= 0 and colour_noise in [0, 1]")
+        if not (np.isfinite(self.noise_std) and self.noise_std >= 0) or not 0 <= self.colour_noise <= 1:
+            raise ValueError(f"noise_std must be a finite number >= 0 (got {self.noise_std}) and colour_noise in [0, 1]")
 
     def sensor_angles_deg(self) -> np.ndarray:
         """Sensor bearings relative to the heading, left (positive) to right... in ascending order."""
@@ -65,6 +65,15 @@ class RobotParams:
     def to_dict(self) -> dict:
         """Every field, JSON-ready (saved in recordings' metadata)."""
         return asdict(self)
+
+    @classmethod
+    def from_overrides(cls, overrides: dict | None = None) -> "RobotParams":
+        """The defaults with ``overrides`` (field name -> value) applied; None or {} gives
+        ``RobotParams()``. Raises ValueError naming an unknown field."""
+        unknown = sorted(set(overrides or {}) - set(cls.__dataclass_fields__))
+        if unknown:
+            raise ValueError(f"unknown robot parameter {unknown[0]!r}; known: {', '.join(cls.__dataclass_fields__)}")
+        return cls(**dict(overrides or {}))
 
 
 #: Colour sensor codes: what a ray reports about the nearest thing it hits within range.

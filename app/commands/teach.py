@@ -54,7 +54,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="TEACHER.npz", help="where to save the teacher")
     parser.add_argument("--from", dest="start", metavar="TEACHER.npz", help="go on learning from this teacher")
     add_teacher_arguments(parser)
+    add_robot_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+
+#: The robot's unstated parameters a run can change: option -> ``RobotParams`` field.
+ROBOT_OPTIONS = {"--noise-std": "noise_std", "--speed": "speed"}
+
+
+def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--noise-std SD``, ``--noise-on-miss`` and ``--speed V`` (``sim.RobotParams``; default: its defaults)."""
+    parser.add_argument("--noise-std", default=None, metavar="SD",
+                        help=f"SD of the distance sensors' noise in d.u. (default {RobotParams().noise_std:g})")
+    parser.add_argument("--noise-on-miss", action="store_true",
+                        help="also add the noise to rays that hit nothing within range (default: off)")
+    parser.add_argument("--speed", default=None, metavar="V",
+                        help=f"d.u. moved per step, below the radius (default {RobotParams().speed:g})")
+
+
+def robot_overrides(args: argparse.Namespace) -> dict[str, float | bool]:
+    """The ``RobotParams`` fields the robot options set, checked by building ``RobotParams``
+    (UsageError naming the option otherwise); {} for the defaults."""
+    out: dict[str, float | bool] = {}
+    for option, field in ROBOT_OPTIONS.items():
+        text = getattr(args, field)
+        if text is None:
+            continue
+        try:
+            out[field] = float(text)
+            RobotParams.from_overrides({field: out[field]})
+        except ValueError as exc:
+            raise UsageError(f"{option}: {exc if 'could not convert' not in str(exc) else f'expected a number, got {text!r}'}") from None
+    if args.noise_on_miss:
+        out["noise_on_miss"] = True
+    return out
 
 
 ESCAPE_SIDES = {"left": 1.0, "right": -1.0, "none": 0.0}
@@ -100,8 +133,9 @@ def teacher_overrides(args: argparse.Namespace) -> dict[str, float]:
 
 def run(args: argparse.Namespace) -> int:
     overrides = teacher_overrides(args)
+    robot = robot_overrides(args)
     world = load_world(args.world)
-    sim = Simulator(world, RobotParams())
+    sim = Simulator(world, RobotParams.from_overrides(robot))
     sim_rng, ctrl_rng = run_generators(args.seed)
     if args.start:
         if overrides:
@@ -117,9 +151,9 @@ def run(args: argparse.Namespace) -> int:
         curve = learn(sim, inasy, args.steps, sim_rng, progress=lambda done: bar.update(done - bar.n))
     history.append({"world": world.name, "seed": args.seed, "steps": curve.steps})
     save_teacher(inasy, args.out, seed=args.seed, world_name=world.name, steps_learned=inasy.steps_learned,
-                 extra={"history": history})
+                 extra={"history": history, "robot": sim.params.to_dict()})
     summary = {"world": world.name, "seed": args.seed, "out": str(args.out), "from": args.start,
-               "params": inasy.params.to_dict(),
+               "params": inasy.params.to_dict(), "robot": sim.params.to_dict(),
                "steps_learned_before": before, "steps_learned": inasy.steps_learned, **curve.summary()}
     human = (f"teacher learned {curve.steps:,} steps in {world.name} (seed {args.seed}; "
              f"{inasy.steps_learned:,} in all) in {curve.result.seconds:.2f} s -> {args.out}\n"

@@ -36,6 +36,7 @@ import numpy as np
 
 from app.experiments.methods import CHANGES, change, method_plan
 from app.experiments.plan import FULL, Plan
+from app.experiments.overrides import reservoir_fields, robot_kwargs
 from app.experiments.prepare import teach_and_record
 from app.seeds import role_seed
 from app.experiments.jobcache import JobCache, record_launch
@@ -69,6 +70,11 @@ class AblationPlan:
         timescales: fit RECNA2 and RECNA3 beside RECNA1 (the paired timescale metrics); False fits
             RECNA1 alone (``recna study ablation --no-timescales``: a third of the E1 fits; the same
             jobs for RECNA1).
+        robot: ``RobotParams`` overrides, ``(name, value)`` pairs, for every simulator of the study
+            (teachers, demonstrations, tests; ``recna study sensitivity``); () the defaults. They
+            join the teachers' and jobs' cache keys only when given, so a default plan's keys stay.
+        reservoir: ``ESNConfig`` overrides (``bias_scaling``, ``radius_of``, ``spectral_radius``)
+            for every fitted reservoir (:func:`reservoir_fields`), the same way.
     """
 
     learn_e1_steps: int = FULL.learn_e1_steps
@@ -83,6 +89,8 @@ class AblationPlan:
     bootstrap: int = 10_000
     size_scale: float = 1.0
     timescales: bool = True
+    robot: tuple[tuple[str, Any], ...] = ()
+    reservoir: tuple[tuple[str, Any], ...] = ()
 
 
 QUICK_ABLATION = AblationPlan(learn_e1_steps=3000, learn_e3_steps=4000, demo_steps=1000, short_test_steps=400,
@@ -146,18 +154,21 @@ def describe_variant(name: str) -> str:
 
 def run_ablation(out_dir: str | Path, plan: AblationPlan, seeds: Sequence[int], executor: Executor, *,
                  variants: Sequence[str] = VARIANTS, variant_seeds: int | None = None,
-                 progress: Progress | None = None, command: str | None = None) -> dict[str, Any]:
+                 progress: Progress | None = None, command: str | None = None,
+                 runs: str | Path | None = None) -> dict[str, Any]:
     """Run every variant under ``seeds`` (``paper`` and ``lab`` under all of them, the others under
     the first ``variant_seeds``); write ``ablation.md`` and ``ablation.json``; return the latter.
-    ``command``: the command line, recorded in both."""
+    ``command``: the command line, recorded in both. ``runs``: the folder of the teachers and the
+    job cache (default ``out_dir/runs``; studies that share jobs share one; the launch ledger
+    stays in ``out_dir/runs``)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tell = progress or (lambda _stage, _done, _total, _item: None)
     started = time.perf_counter()
     limit = len(seeds) if variant_seeds is None else max(1, min(variant_seeds, len(seeds)))
     runs_of = {v: list(seeds) if v in ("paper", "lab") else list(seeds[:limit]) for v in variants}
-    prep, prep_cache = submit_teachers(out, plan, seeds, executor, tell)
-    submit = JobSubmitter(out, executor)
+    prep, prep_cache = submit_teachers(out, plan, seeds, executor, tell, runs=runs)
+    submit = JobSubmitter(out, executor, runs=runs)
     keys: dict[tuple, Any] = {}
     for root in seeds:
         keys[root, "INASY"] = _inasy_jobs(submit, plan, root, prep)
@@ -188,39 +199,46 @@ TEACHERS = (("E1", "E1", 0.0), ("E3 paper", "E3", 0.0), ("E3 lab", "E3", 1.0))
 
 
 def submit_teachers(out: Path, plan: AblationPlan, seeds: Sequence[int], executor: Executor, tell: Progress,
-                    kinds: Sequence[str] = ("E1", "E3 paper", "E3 lab")) -> tuple[dict, JobCache]:
+                    kinds: Sequence[str] = ("E1", "E3 paper", "E3 lab"),
+                    runs: str | Path | None = None) -> tuple[dict, JobCache]:
     """Each root seed's teachers of ``kinds`` (keys of :data:`TEACHERS`) and their demonstrations,
-    from ``DIR/runs/teachers`` where a launch made them (cache key: root seed, kind and the plan's
-    teaching sizes), else taught and recorded now. Returns ``{(root, kind): result}`` and the cache."""
+    from ``DIR/runs/teachers`` (or ``runs/teachers``) where a launch made them (cache key: root
+    seed, kind, the plan's teaching sizes and its robot overrides if any), else taught and recorded
+    now. Returns ``{(root, kind): result}`` and the cache."""
     prep_jobs = {}
-    prep_cache = JobCache(out / "runs" / "teachers")
+    runs_dir = Path(runs) if runs is not None else out / "runs"
+    prep_cache = JobCache(runs_dir / "teachers")
     # what a teacher and its demonstrations depend on: more networks or longer tests reuse them
     teaching = {name: getattr(plan, name) for name in ("learn_e1_steps", "learn_e3_steps", "demo_steps", "label_samples")}
+    robot = dict(plan.robot)
+    if robot:
+        teaching["robot"] = robot
 
     def prep_key(job: tuple) -> str:
         return f"{job[0]} {job[1]} {teaching}"
 
     for root in seeds:
-        folder = out / "runs" / f"seed_{root}"
+        folder = runs_dir / f"seed_{root}"
         for key, world, escape in (t for t in TEACHERS if t[0] in kinds):
-            sub = folder / key.replace(" ", "_")
+            sub = folder / (key.replace(" ", "_") + "".join(f"_{k}={v}" for k, v in plan.robot))
             sub.mkdir(parents=True, exist_ok=True)
             prep_jobs[root, key] = prep_cache.get(prep_key((root, key))) or executor.submit(
                 teach_and_record, world, learn_steps=getattr(plan, f"learn_{world.lower()}_steps"),
                 demo_steps=plan.demo_steps, seed=role_seed(root, f"learn {world}", 0),
                 demo_seed=role_seed(root, f"demo {world}", 0), out_dir=str(sub), label_samples=plan.label_samples,
                 teacher_params={"escape_side_after_capture": escape},
-                second_demo_seed=role_seed(root, "second demo E1", 0) if world == "E1" else None)
+                second_demo_seed=role_seed(root, "second demo E1", 0) if world == "E1" else None,
+                **({"robot": robot} if robot else {}))
     return collect(prep_jobs, "teachers", tell, prep_cache, name=prep_key), prep_cache
 
 
 class JobSubmitter:
     """Submits each distinct trial once (key: its function's name and every argument, as JSON),
-    from ``DIR/runs/jobs`` where a launch ran it; calling it returns the job's key."""
+    from ``DIR/runs/jobs`` (or ``runs/jobs``) where a launch ran it; calling it returns the job's key."""
 
-    def __init__(self, out: Path, executor: Executor):
+    def __init__(self, out: Path, executor: Executor, runs: str | Path | None = None):
         self.jobs: dict[str, Future] = {}
-        self.cache = JobCache(out / "runs" / "jobs")
+        self.cache = JobCache((Path(runs) if runs is not None else out / "runs") / "jobs")
         self.executor = executor
 
     def __call__(self, fn, *args, **kwargs) -> str:
@@ -260,11 +278,11 @@ def _strip_arrays(value):
 
 
 def _inasy_jobs(submit, plan: AblationPlan, root: int, prep: dict) -> dict[str, list[str]]:
-    short = plan.short_test_steps
+    short, robot = plan.short_test_steps, robot_kwargs(plan)
     t1 = prep[root, "E1"]["teacher"]
-    return {"E1": [submit(drive_trial, "E1", t1, steps=short, seed=role_seed(root, "test E1", k), record=True)
+    return {"E1": [submit(drive_trial, "E1", t1, steps=short, seed=role_seed(root, "test E1", k), record=True, **robot)
                    for k in range(plan.networks)],
-            "E2": [submit(drive_trial, "E2", t1, steps=short, seed=role_seed(root, "test E2", k))
+            "E2": [submit(drive_trial, "E2", t1, steps=short, seed=role_seed(root, "test E2", k), **robot)
                    for k in range(plan.networks)],
             **inasy_e3_jobs(submit, plan, root, prep)}
 
@@ -273,17 +291,20 @@ def inasy_e3_jobs(submit, plan: AblationPlan, root: int, prep: dict,
                   sides: Sequence[str] = ("paper", "lab")) -> dict[str, list[str]]:
     """INASY's E3 runs of root seed ``root`` (teacher "E3 paper" or "E3 lab"), run ``k`` on network k's test stream."""
     return {f"E3 {side}": [submit(drive_trial, "E3", prep[root, f"E3 {side}"]["teacher"], steps=plan.e3_test_steps,
-                                  seed=role_seed(root, "test E3", k), diagnose=True) for k in range(plan.e3_networks)]
+                                  seed=role_seed(root, "test E3", k), diagnose=True, **robot_kwargs(plan))
+                           for k in range(plan.e3_networks)]
             for side in sides}
 
 
 def sized_spec(plan: AblationPlan, spec: dict, config: str) -> dict:
-    """``spec`` with its reservoir ``config`` (and the size ``plan.size_scale`` makes of its preset)."""
+    """``spec`` with its reservoir ``config``, the plan's reservoir overrides that apply to it, and
+    the size ``plan.size_scale`` makes of its preset."""
+    fields = {**spec, "config": config, **reservoir_fields(config, plan.reservoir)}
     if plan.size_scale == 1:
-        return {**spec, "config": config}
+        return fields
     from reservoir.config import PRESETS
 
-    return {**spec, "config": config, "size": max(4, round(PRESETS[config]["size"] * plan.size_scale))}
+    return {**fields, "size": max(4, round(PRESETS[config]["size"] * plan.size_scale))}
 
 
 def fit_spec(plan: AblationPlan, f: dict[str, Any]) -> dict[str, Any]:
@@ -297,7 +318,7 @@ def fit_spec(plan: AblationPlan, f: dict[str, Any]) -> dict[str, Any]:
 def e3_tests(plan: AblationPlan, root: int, f: dict[str, Any]) -> list[dict[str, Any]]:
     """The E3 tests of fields ``f``: network k on test stream k, with the student's drift, diagnosed."""
     return [{"label": f"E3 {k}", "world": "E3", "steps": plan.e3_test_steps, "seed": role_seed(root, "test E3", k),
-             "drift_std": f["drift"], "diagnose": True} for k in range(plan.e3_networks)]
+             "drift_std": f["drift"], "diagnose": True, **robot_kwargs(plan)} for k in range(plan.e3_networks)]
 
 
 def e3_demo(prep: dict, root: int, f: dict[str, Any]) -> str:
@@ -317,9 +338,10 @@ def _variant_jobs(submit, plan: AblationPlan, root: int, prep: dict, variant: st
     spec = fit_spec(plan, f)
     d1, heldout = prep[root, "E1"]["demo"], prep[root, "E1"]["second_demo"]
     short, n = plan.short_test_steps, plan.networks
+    robot = robot_kwargs(plan)
     e1_tests = [{"label": f"E1 {k}", "world": "E1", "steps": short, "seed": role_seed(root, "test E1", k), "record": True,
-                 "teacher": prep[root, "E1"]["teacher"]} for k in range(n)]   # the shadow: smoothness on one path
-    e2_tests = [{"label": f"E2 {k}", "world": "E2", "steps": short, "seed": role_seed(root, "test E2", k)}
+                 "teacher": prep[root, "E1"]["teacher"], **robot} for k in range(n)]   # the shadow: smoothness on one path
+    e2_tests = [{"label": f"E2 {k}", "world": "E2", "steps": short, "seed": role_seed(root, "test E2", k), **robot}
                 for k in range(n)]
     if f["memoryless"]:           # deterministic: one fit, every test stream
         mem = {**spec, "memoryless": True, **({"delays": f["delays"]} if f["delays"] > 1 else {})}

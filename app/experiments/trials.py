@@ -18,7 +18,7 @@ from app.loop.chunked import run_chunked
 from app.loop.diagnosis import RunDiagnosis
 from app.seeds import run_generators, run_stream
 from reservoir import ESN, ESNConfig
-from sim import Simulator
+from sim import RobotParams, Simulator
 from worlds import load_world
 
 
@@ -107,7 +107,8 @@ def _command_nmse(model, demo, washout: int, max_turn: float = 15.0) -> float:
 
 def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: bool = False,
                     teacher_for_comparison: str | None = None, probe_units: int = 0,
-                    drift_std: float = 0.0, decode_target: bool = False, diagnose: bool = False) -> dict[str, Any]:
+                    drift_std: float = 0.0, decode_target: bool = False, diagnose: bool = False,
+                    robot: dict[str, Any] | None = None) -> dict[str, Any]:
     """Run a frozen controller (``"reflex"``, a teacher file or a model file) in ``world``.
 
     Returns the run summary; with ``record`` also ``poses`` and ``turns``; with
@@ -119,9 +120,10 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
     the measures that say why (``app.loop.diagnosis``: time with a target in view, sightings
     captured, collisions after captures, steps in loops). Generators: the run's simulator and
     controller streams (``run_generators(seed)``), the shadow teacher's and the probe's choice its
-    ``"shadow"`` and ``"probe"`` streams (``app.loop.episode.RUN_STREAMS``).
+    ``"shadow"`` and ``"probe"`` streams (``app.loop.episode.RUN_STREAMS``). ``robot``: overrides of
+    ``RobotParams``' defaults (``RobotParams.from_overrides``), echoed in the result when given.
     """
-    sim = Simulator(load_world(world))
+    sim = Simulator(load_world(world), RobotParams.from_overrides(robot))
     sim_rng, ctrl_rng = run_generators(seed)
     ctrl = load_controller(controller, rng=ctrl_rng)
     if drift_std > 0:
@@ -156,7 +158,7 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
     out: dict[str, Any] = {"world": world, "controller": controller, "seed": seed, "drift_std": drift_std,
                            **result.summary(),
                            "capture_steps": result.capture_steps, "respawn_steps": result.respawn_steps,
-                           "collision_steps": result.collision_steps}
+                           "collision_steps": result.collision_steps, **({"robot": dict(robot)} if robot else {})}
     if record:
         out["poses"] = result.poses.astype(np.float32)
         out["turns"] = result.turns.astype(np.float32)
@@ -174,7 +176,8 @@ def drive_trial(world: str, controller: str, *, steps: int, seed: int, record: b
 
 def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
                  tests: list[dict[str, Any]], out_path: str | None = None) -> dict[str, Any]:
-    """Fit one network and run each test ``{"world", "steps", "seed", ...}`` with it."""
+    """Fit one network and run each test ``{"world", "steps", "seed", ...}`` with it (a test's
+    ``"robot"``: :func:`drive_trial`'s overrides of the robot's parameters)."""
     import tempfile
     import os
 
@@ -187,7 +190,7 @@ def fit_and_test(demo_path: str, spec: dict[str, Any], *, seed: int, index: int,
                                    probe_units=int(t.get("probe_units", 0)),
                                    drift_std=float(t.get("drift_std", 0.0)),
                                    decode_target=bool(t.get("decode_target", False)),
-                                   diagnose=bool(t.get("diagnose", False)))
+                                   diagnose=bool(t.get("diagnose", False)), robot=t.get("robot"))
                    for t in tests]
     label = f"{spec.get('config', 'custom')} network {index} (seed {seed})"
     for test, result in zip(tests, results):

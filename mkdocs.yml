@@ -37,6 +37,8 @@ nav:
   - Why E3 fails (attribution): attribution.md
   - Committed runs:
       - Ablation: ablation/ablation.md
+      - "Factorial: teacher, exploration, learner in E3": factorial/factorial.md
+      - About the factorial: factorial/README.md
       - Reproduction (root seed 2009): reproduce/report.md
       - Twelve root seeds: seeds/seeds.md
       - About the seeds runs: seeds/README.md

@@ -1,6 +1,6 @@
 """The committed study outputs agree with each other, with ``docs/results.md`` and with the README.
 
-``docs/ablation`` and ``docs/reproduce`` are one run each: their reports must be what their
+``docs/ablation``, ``docs/factorial`` and ``docs/reproduce`` are one run each: their reports must be what their
 JSON renders to, and the result tables of ``docs/results.md`` and the README's headline must be
 what those JSON files render to (``app.experiments.readme_tables``), so a rerun that changes a
 number fails here until the pages are rewritten from it.
@@ -26,6 +26,14 @@ PLACED = [(page, name) for page, names in readme_tables.PAGES.items() for name i
 def test_ablation_report_is_what_its_json_renders_to(source):
     table = json.loads(source.read_text())
     assert (source.parent / "ablation.md").read_text() == render_ablation(table) + "\n"
+
+
+def test_factorial_report_is_what_its_json_renders_to():
+    from app.experiments.factorial_report import render as render_factorial
+
+    folder = ROOT / "docs" / "factorial"
+    table = json.loads((folder / "factorial.json").read_text())
+    assert (folder / "factorial.md").read_text() == render_factorial(table) + "\n"
 
 
 def test_reproduce_report_is_what_its_json_renders_to():

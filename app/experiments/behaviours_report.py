@@ -45,7 +45,7 @@ def summarise(study: dict[str, Any]) -> dict[str, Any]:
     capacity = {setting: {size: holds_up_to([p for p in curves if p["size"] == size and p["setting"] == setting])
                           for size in sizes} for setting in SETTINGS}
     floors = [entry for size in sizes for setting in SETTINGS for entry in floor(rows, names, size, setting, ratio)]
-    return {"cells": cells, "curves": curves, "capacity": capacity, "floor": floors, "sizes": sizes}
+    return {"cells": cells, "curves": curves, "capacity": capacity, "floor": floors, "sizes": sizes, "rows": rows}
 
 
 def write_report(out: Path, study: dict[str, Any]) -> dict[str, Any]:
@@ -150,18 +150,27 @@ def _floor_lines(summary, plan) -> list[str]:
 
 def _nmse_lines(summary, names) -> list[str]:
     lines = ["", "## Imitation: closed-loop NMSE against the supervisor (trained world)", "",
-             "Mean over behaviours of the mean over seeds; the supervisor row is the supervisor itself measured "
-             "the same way (its one-sensing commands against its mean command).", "",
-             "| size | readout | k | NMSE vs mean command | NMSE vs one sensing |", "|---|---|---|---|---|"]
-    keys = sorted({(size, readout, k) for (size, readout, k, _, setting) in summary["cells"] if setting == "trained"
-                   and readout in ("solo", "supervisor", "shared") and (readout != "shared" or k == len(names))},
-                  key=lambda key: (key[0] or 0, key[1], key[2]))
-    for size, readout, k in keys:
-        chosen = [summary["cells"][size, readout, k, n, "trained"] for n in names
-                  if (size, readout, k, n, "trained") in summary["cells"]]
-        lines.append(f"| {size or '-'} | {readout} | {k} | "
-                     f"{np.mean([c['nmse_vs_supervisor'][0] for c in chosen]):.3f} | "
-                     f"{np.mean([c['nmse_vs_supervisor_single'][0] for c in chosen]):.3f} |")
+             "Median over seeds (a follower that loses its wall in one seed dominates a mean) of the NMSE of the "
+             "driven turn against the supervisor's mean command over fresh sensings of the driver's own states "
+             "(*mean*) and against its command on the one sensing the driver acted on (*one*); *shared K*: the "
+             "readout of all the behaviours; *supervisor*: the supervisor itself measured the same way.", "",
+             "| size | behaviour | solo: mean | solo: one | shared K: mean | supervisor: mean | supervisor: one |",
+             "|---|---|---|---|---|---|---|"]
+    rows = summary["rows"]
+
+    def median(size, readout, name, measure) -> str:
+        values = [r[measure] for r in rows if r["setting"] == "trained" and r["behaviour"] == name
+                  and r["readout"] == readout and r[measure] is not None
+                  and (readout == "supervisor" or (r["size"] == size and (readout == "solo" or r["k"] == len(names))))]
+        return f"{np.median(values):.2f}" if values else "-"
+
+    for size in summary["sizes"]:
+        for name in names:
+            lines.append(f"| {size} | {name} | {median(size, 'solo', name, 'nmse_vs_supervisor')} | "
+                         f"{median(size, 'solo', name, 'nmse_vs_supervisor_single')} | "
+                         f"{median(size, 'shared', name, 'nmse_vs_supervisor')} | "
+                         f"{median(size, 'supervisor', name, 'nmse_vs_supervisor')} | "
+                         f"{median(size, 'supervisor', name, 'nmse_vs_supervisor_single')} |")
     return lines
 
 

@@ -153,3 +153,14 @@ def test_study_sensitivity_bad_input_exits_2_naming_the_flag(extra, needle, caps
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and needle in err
     assert not (tmp_path / "o").exists()
+
+
+def test_the_committed_sweep_is_what_its_json_renders_to():
+    from pathlib import Path
+
+    from app.experiments.sensitivity_report import render
+
+    folder = Path(__file__).resolve().parents[1] / "docs" / "sensitivity"
+    table = json.loads((folder / "sensitivity.json").read_text())
+    assert (folder / "sensitivity.md").read_text() == render(table) + "\n"
+    assert table["flips"] == flips(table["results"])

@@ -164,3 +164,9 @@ def test_the_committed_sweep_is_what_its_json_renders_to():
     table = json.loads((folder / "sensitivity.json").read_text())
     assert (folder / "sensitivity.md").read_text() == render(table) + "\n"
     assert table["flips"] == flips(table["results"])
+    from app.experiments.ablation_report import render as render_ablation
+
+    for r in table["results"]:          # each setting's own ablation table, committed beside it
+        setting = json.loads((folder / r["folder"] / "ablation.json").read_text())
+        assert (folder / r["folder"] / "ablation.md").read_text() == render_ablation(setting) + "\n"
+        assert setting["plan"]["robot"] == [list(p) for p in r["setting"]["robot"]]

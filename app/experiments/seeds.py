@@ -115,9 +115,10 @@ def seeds_report(runs: dict[int, dict[str, Any]], plan: Plan) -> str:
     for m in methods:
         lines += [f"## The {m} method", "", f"### Over the {len(runs)} root seeds", "",
                   "Each seed's mean (its count for the long test; its mean delay for E4) is one unit; intervals are "
-                  "over the root seeds, paired by seed. A claim a seed's run did not measure (E4 against reflex-only "
-                  "and smoothness network by network, before those tests were added) is judged on the seeds that "
-                  "have it (the measured column says how many).", ""] + claims_rows(pooled[m]) + [
+                  "over the root seeds, paired by seed. A claim without a value under some seed is judged on the seeds "
+                  "that have one (the measured column says how many): in E4 a seed has none when a controller never "
+                  "captured the first target in its test, so no target reappeared; leaving such seeds out favours "
+                  "that controller.", ""] + claims_rows(pooled[m]) + [
                   "", "### Under each seed alone", "",
                   "Each seed's verdict over its own networks and runs (`seed_S/<method>/report.md`).", "",
                   claims_table({s: run["methods"][m]["claims"] for s, run in runs.items()}), ""]

@@ -200,6 +200,10 @@ def _switch_lines(study, plan) -> list[str]:
     return lines
 
 
+#: The figure's top: an interval above it (a solo student that fails in the unseen world) is cut there.
+Y_TOP = 2.0
+
+
 def _figure(out: Path, summary, ratio: float) -> str | None:
     try:
         import matplotlib
@@ -207,22 +211,30 @@ def _figure(out: Path, summary, ratio: float) -> str | None:
         import matplotlib.pyplot as plt
     except ImportError:                      # the 'plots' extra is not installed
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    sizes = summary["sizes"]
     for ax, setting in zip(axes, SETTINGS):
-        for size in summary["sizes"]:
+        for i, size in enumerate(sizes):
             curve = [p for p in summary["curves"] if p["size"] == size and p["setting"] == setting]
             if not curve:
                 continue
             worst = [min(p["parts"], key=lambda q: np.inf if q["value"] is None else q["value"]) for p in curve]
-            values = [w["value"] if w["value"] is not None else np.nan for w in worst]
+            values = np.array([w["value"] if w["value"] is not None else np.nan for w in worst], float)
             low = [w["interval"][0] if w["interval"] and "ratio" in w["tested"] else v for w, v in zip(worst, values)]
             high = [w["interval"][1] if w["interval"] and "ratio" in w["tested"] else v for w, v in zip(worst, values)]
-            ks = [p["k"] for p in curve]
-            ax.errorbar(ks, values, yerr=[np.subtract(values, low), np.subtract(high, values)], marker="o",
-                        capsize=3, label=f"{size} units")
+            low, high = np.minimum(low, Y_TOP), np.minimum(high, Y_TOP)     # a bar past the top is drawn to it
+            ks = np.array([p["k"] for p in curve], float) + 0.08 * (i - (len(sizes) - 1) / 2)
+            shown = np.minimum(values, Y_TOP)
+            line = ax.errorbar(ks, shown, yerr=[shown - low, high - shown], marker="o", capsize=3, label=f"{size} units")
+            clipped = [(k, Y_TOP) for k, w in zip(ks, worst) if w["interval"] and w["interval"][1] > Y_TOP]
+            if clipped:
+                ax.plot(*zip(*clipped), marker="^", linestyle="none", color=line[0].get_color())
         ax.axhline(ratio, color="grey", linewidth=0.8, linestyle="--")
+        ax.set_ylim(0, Y_TOP * 1.05)
         ax.set_xlabel("behaviours in one readout")
-        ax.set_title(f"worst behaviour's task / solo [95 %], {setting} world", fontsize=10)
+        ax.set_ylabel("task / solo")
+        ax.set_title(f"worst behaviour's task / solo [95 %], {setting} world\n(^: interval runs above {Y_TOP:g})",
+                     fontsize=10)
     axes[0].legend(fontsize=8)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, bbox_inches="tight")

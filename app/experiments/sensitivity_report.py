@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from app.experiments.ablation_report import cell
+from app.experiments.report import bar_text, verdict_cell
 from recna_files.fileio import atomic_write_bytes
 
 SHORT = {"held": "held", "not held": "**not held**", "unresolved": "unres."}
@@ -33,12 +34,6 @@ def write_sensitivity(out: Path, table: dict[str, Any]) -> None:
     """``sensitivity.json`` and ``sensitivity.md`` (also what re-renders a saved table)."""
     atomic_write_bytes(out / "sensitivity.json", (json.dumps(table, indent=2) + "\n").encode())
     atomic_write_bytes(out / "sensitivity.md", (render(table) + "\n").encode())
-
-
-def _value(e: dict[str, Any]) -> str:
-    from app.experiments.report import verdict_cell
-
-    return verdict_cell(e)
 
 
 def _time(table: dict[str, Any]) -> str:
@@ -73,8 +68,8 @@ def render(table: dict[str, Any]) -> str:
         first = {(e["method"], e["claim"]): e for e in results[0]["verdicts"]}
         for f in table["flips"]:
             now, ref = by_key[f["setting"], f["method"], f["claim"]], first[f["method"], f["claim"]]
-            lines.append(f"| {f['setting']} | {f['method']} | {f['claim']} | {SHORT[f['default']]}: {_value(ref)} | "
-                         f"{SHORT[f['now']]}: {_value(now)} |")
+            lines.append(f"| {f['setting']} | {f['method']} | {f['claim']} | {SHORT[f['default']]}: {verdict_cell(ref)} | "
+                         f"{SHORT[f['now']]}: {verdict_cell(now)} |")
     else:
         lines.append("No verdict differs from the default setting's.")
     lines += ["", "## Every verdict, setting by setting", "",
@@ -87,10 +82,8 @@ def render(table: dict[str, Any]) -> str:
     lines += ["", "## The tested quantities, setting by setting", "",
               "Each claim's tested quantity with its 95 % interval (a ratio to INASY's, or a paired difference) and "
               "its bar.", "", "| setting | method | claim | value [95 % interval] | bar | verdict |", "|---|---|---|---|---|---|"]
-    from app.experiments.report import bar_text
-
     for r in results:
-        lines += [f"| {r['setting']['name']} | {e['method']} | {e['claim']} | {_value(e)} | {bar_text(e)} | "
+        lines += [f"| {r['setting']['name']} | {e['method']} | {e['claim']} | {verdict_cell(e)} | {bar_text(e)} | "
                   f"{SHORT[e['verdict']]} |" for e in r["verdicts"]]
     lines += ["", "## The teachers and the students, setting by setting", "",
               "Mean over root seeds [95 % interval]; collisions and captures per 10,000 steps (E1, E2) and per 100,000 "
